@@ -1,0 +1,183 @@
+"""The bit-accurate model of the lobe datapath: the specification of the hardware.
+
+:func:`evaluate` maps input codes to output codes exactly as the RTL does, stage by stage as
+:class:`~fxshade.model.config.DatapathConfig` documents. It works on ``int64`` arrays in
+chunks that stay in cache, updating one buffer in place; a configuration whose intermediates
+would not fit ``int64`` runs the same steps on exact Python integers (``dtype=object``).
+"""
+
+import numpy as np
+
+from .config import DatapathConfig
+from .fixed import check_codes, check_range, requantize
+
+__all__ = ["evaluate", "CHUNK"]
+
+
+#: Elements per chunk: a few buffers of this many ``int64`` stay in the L2 cache.
+CHUNK = 1 << 16
+
+
+def _broadcast_inputs(cos_code, n_code, config, whole=True):
+    cos = check_codes(cos_code, config.cos, "cos_code", whole=whole)
+    if n_code is None:
+        if config.n_const is None:
+            raise ValueError("n_code is required unless the configuration fixes n_const")
+        n = np.int64(config.n_const)
+    else:
+        n = check_codes(n_code, config.n, "n_code", whole=whole or n_code_is_small(n_code))
+        if config.n_const is not None and n.size and (n != config.n_const).any():
+            raise ValueError(f"n_code must equal n_const = {config.n_const} for this "
+                             f"configuration, or be omitted")
+    try:
+        shape = np.broadcast_shapes(cos.shape, n.shape)
+    except ValueError:
+        raise ValueError(f"cos_code of shape {cos.shape} and n_code of shape {n.shape} "
+                         f"do not broadcast together") from None
+    return cos, n, shape
+
+
+def n_code_is_small(codes):
+    return np.ndim(codes) == 0 or np.size(codes) == 1
+
+
+def _flat(array, shape):
+    if array.shape == shape:
+        return np.ascontiguousarray(array).reshape(-1)
+    if array.size == 1:
+        return array.reshape(-1)
+    return np.broadcast_to(array, shape).reshape(-1)
+
+
+class _Constants:
+    """The datapath's constants, in the form that is fastest for the chunk's dtype.
+
+    On the ``int64`` route the work is done in ``uint64`` (every value is non-negative after
+    the input clamp, and the configuration guarantees that none reaches 2**63), where NumPy's
+    shifts are fastest; bounds for ``minimum``/``maximum`` are whole arrays, since NumPy
+    vectorizes those only between arrays.
+    """
+
+    def __init__(self, config, size, dtype):
+        def bound(value, array_dtype=np.uint64):
+            return np.full(size, value, dtype=array_dtype) if dtype is not object else value
+        self.dtype = dtype
+        self.zero = bound(0, np.int64)
+        self.one_c = bound(config.cos.one)
+        self.one_t = bound(config.t_full_format.one)
+        self.a_code = config.a_code
+        self.recip_code = config.normalization.recip_code
+        if dtype is not object:
+            self.one_c_scalar = np.uint64(config.cos.one)
+            self.one_t_scalar = np.uint64(config.t_full_format.one)
+        else:
+            self.one_c_scalar = config.cos.one
+            self.one_t_scalar = config.t_full_format.one
+
+
+def _run_chunk(x, n, config, k, work):
+    """Run the datapath in place on ``x``, the cos codes of one chunk, signed.
+
+    ``n`` is an unsigned array of the same length or a scalar; ``work`` is a scratch buffer.
+    """
+    size = len(x)
+    # c = clamp(cos, 0, 1), then d = 1 - c, exact.
+    np.maximum(x, k.zero[:size] if k.dtype is not object else 0, out=x)
+    if k.dtype is not object:
+        x = x.view(np.uint64)
+    np.minimum(x, k.one_c[:size] if k.dtype is not object else k.one_c, out=x)
+    np.subtract(k.one_c_scalar, x, out=x)
+    # m = d * n, exact.
+    np.multiply(x, n, out=x)
+    # t = max(0, 1 - m/g). With m's fraction bits plus k, m/g is m itself: clamp m to 1.0,
+    # and 1 - m is one subtraction that never goes negative.
+    np.minimum(x, k.one_t[:size] if k.dtype is not object else k.one_t, out=x)
+    np.subtract(k.one_t_scalar, x, out=x)
+    requantize(x, config.t_full_format.frac_bits, config.t.fmt.frac_bits, config.t.rounding,
+               out=x)
+    # k squarings, each re-quantized.
+    frac = config.t.fmt.frac_bits
+    for stage in config.squares:
+        np.multiply(x, x, out=x)
+        requantize(x, 2 * frac, stage.fmt.frac_bits, stage.rounding, out=x)
+        frac = stage.fmt.frac_bits
+    # Optional normalization y (n + A) (1/B), exact until the output rounding.
+    norm = config.normalization
+    if norm.enabled:
+        if np.ndim(n):
+            factor = np.add(n, type(n[0])(k.a_code), out=work[:size])
+        else:
+            factor = type(n)(int(n) + k.a_code)
+        np.multiply(x, factor, out=x)
+        np.multiply(x, type(x[0])(k.recip_code), out=x)
+        frac += config.n.frac_bits + norm.recip_frac_bits
+    requantize(x, frac, config.out.fmt.frac_bits, config.out.rounding, out=x)
+    return x
+
+
+def evaluate(cos_code, n_code=None, config=None):
+    """Evaluate the lobe datapath bit-accurately.
+
+    Parameters
+    ----------
+    cos_code : array_like of int
+        Codes of ``config.cos``; every code of the format is accepted (codes below 0 clamp to
+        0, codes above 1.0 to 1.0).
+    n_code : array_like of int, optional
+        Codes of ``config.n``; broadcast against ``cos_code``. May be omitted when the
+        configuration fixes ``n_const``.
+    config : DatapathConfig, optional
+        Defaults to ``DatapathConfig()``.
+
+    Returns
+    -------
+    ndarray of int64
+        Codes of ``config.out.fmt``, of the broadcast shape of the inputs.
+
+    Raises
+    ------
+    TypeError
+        If an input is not of an integer dtype.
+    ValueError
+        If a code is outside its format, the shapes do not broadcast, or ``n_code`` differs
+        from the configuration's ``n_const``.
+    """
+    if config is None:
+        config = DatapathConfig()
+    elif not isinstance(config, DatapathConfig):
+        raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
+    cos, n, shape = _broadcast_inputs(cos_code, n_code, config, whole=False)
+    size = int(np.prod(shape))
+    result = np.empty(size, dtype=np.int64)
+    if size == 0:
+        return result.reshape(shape)
+    cos_flat = _flat(cos, shape)
+    n_scalar = n.size == 1
+    n_flat = n.reshape(-1) if n_scalar else _flat(n, shape)
+    fast = config.fits_int64
+    dtype = np.int64 if fast else object
+    chunk = min(CHUNK, size)
+    constants = _Constants(config, chunk, dtype)
+    buf = None if fast else np.empty(chunk, dtype=object)
+    work = np.empty(chunk, dtype=np.uint64 if fast else object)
+    for start in range(0, size, chunk):
+        stop = min(start + chunk, size)
+        # Inputs are range-checked a chunk at a time, while the chunk is in cache; on an
+        # error nothing is returned, so no partial result escapes.
+        check_range(cos_flat[start:stop], config.cos, "cos_code")
+        if not n_scalar:
+            check_range(n_flat[start:stop], config.n, "n_code")
+        if fast:
+            # The chunk is computed in place in its slice of the result.
+            x = result[start:stop]
+            np.copyto(x, cos_flat[start:stop])
+            # n codes are non-negative (checked): reinterpreting them as uint64 is exact.
+            nn = n_flat[0].view(np.uint64) if n_scalar else n_flat[start:stop].view(np.uint64)
+            _run_chunk(x, nn, config, constants, work)
+        else:
+            x = buf[:stop - start]
+            x[...] = cos_flat[start:stop].tolist()
+            nn = int(n_flat[0]) if n_scalar else np.array(n_flat[start:stop].tolist(),
+                                                           dtype=object)
+            result[start:stop] = _run_chunk(x, nn, config, constants, work)
+    return result.reshape(shape)
