@@ -1,0 +1,90 @@
+"""Fixed-point helpers for the RTL: shapes of formats, exact narrowing and re-quantization.
+
+Every helper here takes its widths from :class:`~fxshade.model.fixed.FixedFormat` objects of
+the configuration; none computes a width of its own beyond Amaranth's exact arithmetic.
+"""
+
+from amaranth.hdl import C, Cat, Signal, signed, unsigned
+
+from fxshade.model.fixed import Rounding
+
+__all__ = ["shape_of", "narrow", "requantize"]
+
+
+def shape_of(fmt):
+    """The Amaranth shape of the codes of ``fmt``."""
+    return signed(fmt.word_bits) if fmt.signed else unsigned(fmt.word_bits)
+
+
+def _name_unused(m, bits, name, *, keep):
+    # Bits dropped on purpose: Verilator's lint takes a signal whose name contains "unused" as
+    # intentionally unused. Low bits dropped by a rounding are computed anyway (they carry into
+    # the kept ones): "keep" stops Yosys removing their name. Provably zero high bits need no
+    # name once Yosys's wreduce has removed them from the logic.
+    unused = Signal(len(bits), name=f"{name}_unused", attrs={"keep": 1} if keep else {})
+    m.d.comb += unused.eq(bits)
+
+
+def narrow(m, value, width, *, name):
+    """``value`` as an unsigned value of exactly ``width`` bits.
+
+    The caller guarantees that the value is non-negative and below ``2**width`` (the
+    configuration sizes every format to hold every value), so dropping the upper bits, which
+    are provably zero, is exact; a narrower value is zero-extended.
+
+    Parameters
+    ----------
+    m : Module
+        Where the dropped bits are named (``<name>_high_unused``).
+    value : Value
+    width : int
+    name : str
+    """
+    if len(value) > width:
+        # A signal, so that the value is computed once for both of its parts.
+        full = Signal(value.shape(), name=f"{name}_full")
+        m.d.comb += full.eq(value)
+        _name_unused(m, full[width:], f"{name}_high", keep=False)
+        return full[:width]
+    if len(value) == width:
+        return value.as_unsigned()
+    return Cat(value, C(0, width - len(value)))
+
+
+def requantize(m, value, from_frac, fmt, rounding, *, name):
+    """Bring unsigned codes ``value`` with ``from_frac`` fraction bits to the format ``fmt``.
+
+    ``NEAREST`` adds half an LSB of ``fmt`` and truncates; ``TRUNCATE`` drops the low bits;
+    a format with more fraction bits is reached by an exact left shift. This is the hardware
+    of :func:`fxshade.model.fixed.requantize`.
+
+    Parameters
+    ----------
+    m : Module
+        Where the combinational logic goes.
+    value : Value
+        Unsigned codes whose re-quantized value fits ``fmt`` (guaranteed by the configuration).
+    from_frac : int
+    fmt : FixedFormat
+    rounding : Rounding
+    name : str
+        Prefix of the signals created.
+
+    Returns
+    -------
+    Signal
+        ``fmt.word_bits`` wide.
+    """
+    result = Signal(unsigned(fmt.word_bits), name=name)
+    shift = from_frac - fmt.frac_bits
+    if shift <= 0:
+        m.d.comb += result.eq(narrow(m, value << -shift, fmt.word_bits, name=name))
+        return result
+    if Rounding.parse(rounding) is Rounding.NEAREST:
+        sum_ = value + (1 << (shift - 1))
+        rounded = Signal(sum_.shape(), name=f"{name}_rounded")
+        m.d.comb += rounded.eq(sum_)
+        value = rounded
+    _name_unused(m, value[:shift], f"{name}_low", keep=True)
+    m.d.comb += result.eq(narrow(m, value[shift:], fmt.word_bits, name=name))
+    return result

@@ -1,0 +1,239 @@
+"""The lobe unit: ``max(0, 1 - (1 - c) n / g)**g`` as a stream pipeline, bit-exact to the model.
+
+The datapath is the one :class:`~fxshade.model.config.DatapathConfig` documents and
+:func:`fxshade.model.evaluate` specifies; every width is read from the configuration.
+"""
+
+from amaranth.hdl import C, Module, Mux, Signal
+from amaranth.lib import data, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from fxshade.model.config import DatapathConfig
+
+from .constmul import constant_multiply
+from .fixed import narrow, requantize, shape_of
+
+__all__ = ["LobeUnit"]
+
+
+class LobeUnit(wiring.Component):
+    """The specular-lobe unit, a global-stall pipeline with valid/ready streams.
+
+    Stages, each a column of registers that all update when the pipeline is not stalled:
+
+    * the clamp of ``cos`` to [0, 1] and ``d = 1 - c``;
+    * the multiplication ``m = d * n``, then ``t = max(0, 1 - m / g)`` re-quantized;
+    * ``k`` squarings, each re-quantized;
+    * if normalization is enabled, the multiplications by ``n + A`` and by the constant
+      ``1/B``;
+    * the output re-quantization.
+
+    With ``config.pipeline.registers == "every"``, a register column follows the clamp and every
+    multiplication (the last one is the output register); with ``"single"``, the output register
+    is the only one. ``mul_input_regs`` and ``mul_output_regs`` add columns before and after
+    each multiplication, including the constant ones (``d * n_const``, ``* 1/B``,
+    ``* (n_const + A)``), which are built from shifts and adds. There is no division.
+
+    The pipeline stalls as a whole while the output holds a sample that is not accepted; it
+    takes and gives one sample per clock otherwise. A sample accepted on a clock edge leaves
+    ``latency`` unstalled clock edges later. Only the valid bits are reset: after a reset, no
+    stale sample is presented.
+
+    Parameters
+    ----------
+    config : DatapathConfig, optional
+        Defaults to ``DatapathConfig()``.
+
+    Attributes
+    ----------
+    config : DatapathConfig
+    latency : int
+        Clock edges from the acceptance of a sample to its presentation on ``output``, without
+        stalls.
+
+    Members
+    -------
+    input : ``In(stream.Signature(StructLayout({"cos": ..., "n": ...})))``
+        The cosine (codes of ``config.cos``) and the exponent (codes of ``config.n``). Without
+        ``"n"`` when the configuration fixes ``n_const``.
+    output : ``Out(stream.Signature(unsigned(config.out.fmt.word_bits)))``
+        The lobe value, codes of ``config.out.fmt``; equal to
+        ``fxshade.model.evaluate(cos, n, config)``.
+    """
+
+    def __init__(self, config=None):
+        if config is None:
+            config = DatapathConfig()
+        elif not isinstance(config, DatapathConfig):
+            raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
+        self._config = config
+        fields = {"cos": shape_of(config.cos)}
+        if config.n_const is None:
+            fields["n"] = shape_of(config.n)
+        super().__init__({
+            "input": In(stream.Signature(data.StructLayout(fields))),
+            "output": Out(stream.Signature(shape_of(config.out.fmt))),
+        })
+
+    @property
+    def config(self):
+        return self._config
+
+    @property
+    def multiplications(self):
+        """How many multiplications the datapath has (constant ones included)."""
+        return 1 + self._config.squarings + 2 * int(self._config.normalization.enabled)
+
+    @property
+    def latency(self):
+        pipeline = self._config.pipeline
+        columns = 1 + self.multiplications if pipeline.registers == "every" else 1
+        return columns + (pipeline.mul_input_regs + pipeline.mul_output_regs) \
+            * self.multiplications
+
+    def elaborate(self, platform):
+        m = Module()
+        self._build(m, in_valid=self.input.valid, in_ready=self.input.ready,
+                    in_cos=self.input.payload.cos,
+                    in_n=self.input.payload.n if self._config.n_const is None else None,
+                    out_valid=self.output.valid, out_ready=self.output.ready,
+                    out_y=self.output.payload)
+        return m
+
+    def _build(self, m, *, in_valid, in_ready, in_cos, in_n, out_valid, out_ready, out_y):
+        # The datapath on plain values, so that a top with its own port signals (the Verilog
+        # export) can build it without aliases of the interface's signals.
+        config = self._config
+        pipeline = config.pipeline
+        every = pipeline.registers == "every"
+
+        stall = Signal()
+        m.d.comb += [
+            stall.eq(out_valid & ~out_ready),
+            in_ready.eq(~stall),
+        ]
+
+        updates = []
+        valid = in_valid
+        columns = 0
+
+        def register(values, name):
+            # One register column: the live values of the datapath and their valid bit.
+            nonlocal valid, columns
+            registered = {}
+            for key, value in values.items():
+                reg = Signal(value.shape(), name=f"{name}_{key}", reset_less=True)
+                updates.append(reg.eq(value))
+                registered[key] = reg
+            valid_reg = Signal(name=f"{name}_valid")
+            updates.append(valid_reg.eq(valid))
+            valid = valid_reg
+            columns += 1
+            return registered
+
+        def multiply(values, name, product):
+            # `product(values)` -> the live values after the multiplication named `name`.
+            for index in range(pipeline.mul_input_regs):
+                values = register(values, f"{name}_in{index}")
+            values = product(dict(values))
+            for index in range(pipeline.mul_output_regs):
+                values = register(values, f"{name}_out{index}")
+            return values
+
+        n_const = config.n_const
+        live = {} if n_const is not None else {"n": in_n}
+
+        # c = clamp(cos, 0, 1); d = 1 - c, exact.
+        one_c = config.cos.one
+        # Constants take the width of the value they meet: Verilator's lint wants equal widths.
+        clamped = Mux(in_cos > C(one_c, len(in_cos)).as_signed() if config.cos.signed
+                      else in_cos > C(one_c, len(in_cos)), C(one_c, len(in_cos)), in_cos)
+        if config.cos.signed:
+            clamped = Mux(in_cos[-1], C(0, len(in_cos)), clamped)
+        live["d"] = narrow(m, C(one_c, len(in_cos)) - clamped, config.d_format.word_bits, name="d")
+        if every:
+            live = register(live, "clamp")
+
+        # m = d * n, exact.
+        def multiply_n(values):
+            d = values.pop("d")
+            if n_const is None:
+                product = d * values["n"]
+            else:
+                product = constant_multiply(m, d, n_const, name="d_times_n_const")
+            values["m"] = narrow(m, product, config.m_format.word_bits, name="m")
+            return values
+        live = multiply(live, "mul_n", multiply_n)
+
+        # t = 1 - min(m, 1.0), reading m's code at t_full's fraction bits (that is m / g).
+        m_code = live.pop("m")
+        one_t = config.t_full_format.one
+        width = max(len(m_code), config.t_full_format.word_bits)
+        m_wide = narrow(m, m_code, width, name="m_wide")
+        one = C(one_t, width)
+        t_full = narrow(m, one - Mux(m_wide > one, one, m_wide), config.t_full_format.word_bits,
+                        name="t_full")
+        live["s"] = requantize(m, t_full, config.t_full_format.frac_bits, config.t.fmt,
+                               config.t.rounding, name="t")
+        if not config.normalization.enabled:
+            live.pop("n", None)
+        elif n_const is None:
+            # n + A, exact, carried alongside the squarings to the normalization.
+            n = live.pop("n")
+            live["factor"] = narrow(m, n + C(config.a_code, len(n)),
+                                    config.factor_format.word_bits, name="factor")
+
+        # k squarings, each re-quantized.
+        for index, stage in enumerate(config.squares):
+            if every:
+                live = register(live, "t" if index == 0 else f"square{index - 1}")
+
+            def square(values, index=index):
+                x = values.pop("s")
+                values["square_full"] = narrow(m, x * x,
+                                               config.square_product_format(index).word_bits,
+                                               name=f"square{index}_full")
+                return values
+            live = multiply(live, f"mul_square{index}", square)
+            live["s"] = requantize(m, live.pop("square_full"),
+                                   config.square_product_format(index).frac_bits, stage.fmt,
+                                   stage.rounding, name=f"square{index}")
+        frac = config.squares[-1].fmt.frac_bits
+
+        # Optional normalization y (n + A) (1/B), exact until the output rounding.
+        norm = config.normalization
+        if norm.enabled:
+            if every:
+                live = register(live, f"square{config.squarings - 1}")
+
+            def multiply_factor(values):
+                y = values.pop("s")
+                if n_const is None:
+                    values["y_factor"] = y * values.pop("factor")
+                else:
+                    values["y_factor"] = constant_multiply(m, y, n_const + config.a_code,
+                                                           name="y_times_factor")
+                return values
+            live = multiply(live, "mul_factor", multiply_factor)
+            if every:
+                live = register(live, "factor")
+
+            def multiply_recip(values):
+                y_recip = constant_multiply(m, values.pop("y_factor"), norm.recip_code,
+                                            name="y_times_recip")
+                values["s"] = narrow(m, y_recip, config.y_full_format.word_bits, name="y_full")
+                return values
+            live = multiply(live, "mul_recip", multiply_recip)
+            frac = config.y_full_format.frac_bits
+
+        y = requantize(m, live.pop("s"), frac, config.out.fmt, config.out.rounding, name="y")
+        assert not live, f"values left over in the datapath: {sorted(live)}"
+        live = register({"y": y}, "out")
+        assert columns == self.latency, (columns, self.latency)
+
+        with m.If(~stall):
+            m.d.sync += updates
+        m.d.comb += [
+            out_valid.eq(valid),
+            out_y.eq(live["y"]),
+        ]
