@@ -18,6 +18,7 @@ COMMANDS = {
     "vectors": "fxshade.sim.cmd_vectors",
     "bench": "fxshade.sim.cmd_bench",
     "error": "fxshade.sim.cmd_error",
+    "verilog": "fxshade.sim.cmd_verilog",
 }
 
 
