@@ -6,12 +6,15 @@ chunks that stay in cache, updating one buffer in place; a configuration whose i
 would not fit ``int64`` runs the same steps on exact Python integers (``dtype=object``).
 """
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from .config import DatapathConfig
 from .fixed import check_codes, check_range, requantize
 
-__all__ = ["evaluate", "CHUNK"]
+__all__ = ["evaluate", "CHUNK", "default_threads"]
 
 
 #: Elements per chunk: a few buffers of this many ``int64`` stay in the L2 cache.
@@ -115,7 +118,15 @@ def _run_chunk(x, n, config, k, work):
     return x
 
 
-def evaluate(cos_code, n_code=None, config=None):
+def default_threads():
+    """Threads :func:`evaluate` uses by default: the cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def evaluate(cos_code, n_code=None, config=None, *, threads=None):
     """Evaluate the lobe datapath bit-accurately.
 
     Parameters
@@ -128,6 +139,10 @@ def evaluate(cos_code, n_code=None, config=None):
         configuration fixes ``n_const``.
     config : DatapathConfig, optional
         Defaults to ``DatapathConfig()``.
+    threads : int, optional
+        Worker threads (NumPy releases the GIL in its loops); defaults to
+        :func:`default_threads`. Inputs shorter than two chunks per thread use fewer. The
+        result does not depend on it.
 
     Returns
     -------
@@ -155,29 +170,48 @@ def evaluate(cos_code, n_code=None, config=None):
     n_scalar = n.size == 1
     n_flat = n.reshape(-1) if n_scalar else _flat(n, shape)
     fast = config.fits_int64
-    dtype = np.int64 if fast else object
-    chunk = min(CHUNK, size)
-    constants = _Constants(config, chunk, dtype)
-    buf = None if fast else np.empty(chunk, dtype=object)
-    work = np.empty(chunk, dtype=np.uint64 if fast else object)
-    for start in range(0, size, chunk):
-        stop = min(start + chunk, size)
-        # Inputs are range-checked a chunk at a time, while the chunk is in cache; on an
-        # error nothing is returned, so no partial result escapes.
-        check_range(cos_flat[start:stop], config.cos, "cos_code")
-        if not n_scalar:
-            check_range(n_flat[start:stop], config.n, "n_code")
-        if fast:
-            # The chunk is computed in place in its slice of the result.
-            x = result[start:stop]
-            np.copyto(x, cos_flat[start:stop])
-            # n codes are non-negative (checked): reinterpreting them as uint64 is exact.
-            nn = n_flat[0].view(np.uint64) if n_scalar else n_flat[start:stop].view(np.uint64)
-            _run_chunk(x, nn, config, constants, work)
-        else:
-            x = buf[:stop - start]
-            x[...] = cos_flat[start:stop].tolist()
-            nn = int(n_flat[0]) if n_scalar else np.array(n_flat[start:stop].tolist(),
-                                                           dtype=object)
-            result[start:stop] = _run_chunk(x, nn, config, constants, work)
+    if threads is None:
+        threads = default_threads()
+    elif isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads must be an int >= 1, not {threads!r}")
+    threads = max(1, min(threads, size // (2 * CHUNK)))
+    if not fast:
+        threads = 1  # Python integers hold the GIL: threads would only add overhead.
+
+    def run_range(begin, end):
+        chunk = min(CHUNK, end - begin)
+        dtype = np.int64 if fast else object
+        constants = _Constants(config, chunk, dtype)
+        buf = None if fast else np.empty(chunk, dtype=object)
+        work = np.empty(chunk, dtype=np.uint64 if fast else object)
+        for start in range(begin, end, chunk):
+            stop = min(start + chunk, end)
+            # Inputs are range-checked a chunk at a time, while the chunk is in cache; on an
+            # error nothing is returned, so no partial result escapes.
+            check_range(cos_flat[start:stop], config.cos, "cos_code")
+            if not n_scalar:
+                check_range(n_flat[start:stop], config.n, "n_code")
+            if fast:
+                # The chunk is computed in place in its slice of the result. n codes are
+                # non-negative (checked): reinterpreting them as uint64 is exact.
+                x = result[start:stop]
+                np.copyto(x, cos_flat[start:stop])
+                nn = (n_flat[0].view(np.uint64) if n_scalar
+                      else n_flat[start:stop].view(np.uint64))
+                _run_chunk(x, nn, config, constants, work)
+            else:
+                x = buf[:stop - start]
+                x[...] = cos_flat[start:stop].tolist()
+                nn = (int(n_flat[0]) if n_scalar
+                      else np.array(n_flat[start:stop].tolist(), dtype=object))
+                result[start:stop] = _run_chunk(x, nn, config, constants, work)
+
+    if threads == 1:
+        run_range(0, size)
+    else:
+        per_thread = -(-size // threads // CHUNK) * CHUNK
+        bounds = [(begin, min(begin + per_thread, size)) for begin in range(0, size, per_thread)]
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            for future in [pool.submit(run_range, begin, end) for begin, end in bounds]:
+                future.result()
     return result.reshape(shape)

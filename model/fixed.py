@@ -225,10 +225,8 @@ class FixedFormat:
                                  f"{self}, but holds {bad}")
         # Clip in float before the cast: a cast of an out-of-range float is undefined.
         scaled = np.clip(scaled, float(self.min_code), float(self.max_code))
-        codes = scaled.astype(np.int64)
         # float(max_code) may round up past max_code for words wider than 53 bits.
-        np.minimum(codes, self.max_code, out=codes)
-        return codes
+        return np.minimum(scaled.astype(np.int64), self.max_code)
 
     def to_float(self, codes):
         """The real values of codes, as ``float64`` (exact for words up to 53 bits)."""

@@ -75,7 +75,7 @@ def evaluate_fxp(cos_code, n_code, config=None):
         x = _requantize(_fxp(x * x, config.square_product_format(i)), stage.fmt,
                         stage.rounding)
     if config.normalization.enabled:
-        factor = _fxp(n_fxp + _fxp(config.a_code * config.n.lsb, config.n),
+        factor = _fxp(n_fxp + _fxp(config.a_code * config.n.lsb, config.factor_format),
                       config.factor_format)
         recip = _fxp(None, config.recip_format)
         recip.set_val(np.array([config.normalization.recip_code]), raw=True)

@@ -1,0 +1,38 @@
+"""``fxshade bench``: evaluations per second of the model, np.power and fxpmath."""
+
+from fxshade.model.datapath import default_threads
+
+from .bench import DISTRIBUTIONS, run_bench
+from .cliconfig import add_config_arguments, config_from_args
+
+HELP = "measure evaluations/s of the bit-accurate model, float np.power and fxpmath"
+
+
+def add_arguments(parser):
+    parser.add_argument("--count", type=int, default=1 << 22,
+                        help="inputs, the same for every contender (default 4194304)")
+    parser.add_argument("--fxp-count", type=int,
+                        help="how many of them the slow fxpmath twin runs (default all)")
+    parser.add_argument("--repeat", type=int, default=3, help="best of this many (default 3)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--distribution", choices=list(DISTRIBUTIONS), action="append",
+                        help="input distribution; repeat for several (default: both)")
+    add_config_arguments(parser)
+
+
+def run(args):
+    config = config_from_args(args)
+    for distribution in args.distribution or list(DISTRIBUTIONS):
+        result = run_bench(config, count=args.count, seed=args.seed, repeat=args.repeat,
+                           fxp_count=args.fxp_count, distribution=distribution)
+        print(f"{result.count} {distribution} inputs, best of {args.repeat}:")
+        names = {"model": "model, 1 thread",
+                 "model-threads": f"model, {default_threads()} threads",
+                 "np.power": "float np.power(c, n)", "fxpmath": "fxpmath twin"}
+        for key, label in names.items():
+            print(f"  {label:<22} {result.rates[key] / 1e6:9.2f} M evaluations/s")
+        print(f"  model / np.power       {result.ratio('model', 'np.power'):9.2f}x "
+              f"(threads: {result.ratio('model-threads', 'np.power'):.2f}x)")
+        print(f"  model / fxpmath        {result.ratio('model', 'fxpmath'):9.1f}x "
+              f"(threads: {result.ratio('model-threads', 'fxpmath'):.1f}x)")
+    return 0

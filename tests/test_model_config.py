@@ -1,0 +1,109 @@
+import json
+
+import pytest
+
+from fxshade.model import DatapathConfig, FixedFormat, Normalization, Rounding, Stage
+
+
+def test_default():
+    config = DatapathConfig()
+    assert str(config.cos) == "s18.16" and str(config.n) == "u10.0"
+    assert str(config.out.fmt) == "u17.16"
+    assert config.squarings == 4 and config.exponent == 16
+    assert config.fits_int64
+    formats = config.intermediate_formats()
+    assert str(formats["d"]) == "u17.16" and str(formats["t_full"]) == "u21.20"
+    assert str(formats["m"]) == "u26.16"
+    assert str(formats["square0_full"]) == "u41.40"
+    assert config.max_out_code == 1 << 16
+
+
+def test_json_round_trip_is_deterministic(tmp_path):
+    config = DatapathConfig.from_widths(internal_frac=19, rounding="truncate",
+                                        normalization="seed", n_bits=8, n_frac=2,
+                                        squarings=5, n_const=77)
+    text = config.to_json()
+    assert DatapathConfig.from_json(text) == config
+    assert text == DatapathConfig.from_json(text).to_json()
+    assert text.endswith("\n") and json.loads(text)["n_const"] == 77
+    config.save(tmp_path / "c.json")
+    assert DatapathConfig.load(tmp_path / "c.json") == config
+
+
+def test_from_dict_defaults_and_unknown_keys():
+    assert DatapathConfig.from_dict({}) == DatapathConfig()
+    with pytest.raises(ValueError, match="unknown configuration keys \\['widht'\\]"):
+        DatapathConfig.from_dict({"widht": 3})
+    with pytest.raises(ValueError, match="not valid JSON"):
+        DatapathConfig.from_json("{")
+
+
+def test_normalization_needs_output_integer_bits():
+    config = DatapathConfig.from_widths(normalization="seed")
+    # (1023 + 6) / 24.55 = 41.9: six integer bits.
+    assert config.out.fmt.int_bits == 6
+    with pytest.raises(ValueError, match="out.word_bits must be at least 22 to hold the "
+                                         "largest output 41.9"):
+        config.replace(out=Stage(FixedFormat(False, 17, 16)))
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"cos": FixedFormat(True, 17, 16)}, "cos must hold 1.0: cos.word_bits must be at least"),
+    ({"n": FixedFormat(True, 10, 0)}, "n.signed must be False"),
+    ({"t": Stage(FixedFormat(False, 20, 20))}, "t must hold 1.0: t.word_bits must be at "
+                                               "least t.frac_bits \\+ 1 = 21"),
+    ({"squares": ()}, "squares must have 1 to 6 stages"),
+    ({"squares": (Stage(FixedFormat(False, 9, 8)),) * 7}, "squares must have 1 to 6"),
+    ({"squares": (Stage(FixedFormat(False, 9, 0)),)}, "squares\\[0\\].frac_bits must be at "
+                                                      "least 1"),
+    ({"out": Stage(FixedFormat(True, 17, 15))}, "out.signed must be False"),
+    ({"out": Stage(FixedFormat(False, 16, 16))}, "out.word_bits must be at least 17"),
+    ({"n_const": 1024}, "n_const must be an int code in \\[0, 1023\\]"),
+    ({"n_const": 3.0}, "n_const must be an int code"),
+    ({"normalization": Normalization("custom", a=0.5, b=3.0)},
+     "normalization.a = 0.5 must be a multiple of the n LSB"),
+])
+def test_impossible_configurations(changes, message):
+    with pytest.raises(ValueError, match=message):
+        DatapathConfig().replace(**changes)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"kind": "gauss"}, "normalization.kind must be one of"),
+    ({"kind": "custom", "a": 1.0}, "needs both a and b"),
+    ({"kind": "custom", "a": 1.0, "b": 0.0}, "normalization.b must be > 0"),
+    ({"kind": "custom", "a": -1.0, "b": 2.0}, "normalization.a must be >= 0"),
+    ({"kind": "custom", "a": float("nan"), "b": 2.0}, "normalization.a must be a finite"),
+    ({"kind": "seed", "b": 24.0}, "normalization.b is fixed at 24.55"),
+    ({"kind": "seed", "recip_frac_bits": 0}, "recip_frac_bits must be an int in \\[1, 64\\]"),
+])
+def test_bad_normalization(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        Normalization(**kwargs)
+
+
+def test_normalization_constant():
+    norm = Normalization("seed", recip_frac_bits=32)
+    assert norm.recip_code == round(2 ** 32 / 24.55)
+    assert Normalization.from_dict(norm.to_dict()) == norm
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"cos_frac": 0}, "cos_frac must lie in"),
+    ({"squarings": 7}, "squarings must lie in \\[1, 6\\]"),
+    ({"n_frac": 11}, "n_frac must lie in \\[0, n_bits=10\\]"),
+    ({"rounding": "down"}, "rounding must be one of"),
+    ({"internal_frac": 0}, "internal_frac must lie in"),
+])
+def test_bad_widths(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        DatapathConfig.from_widths(**kwargs)
+
+
+def test_wide_configuration_leaves_int64():
+    config = DatapathConfig.from_widths(internal_frac=40)
+    assert not config.fits_int64 and config.max_intermediate_bits == 82
+
+
+def test_stage_rounding_parsed():
+    assert Stage(FixedFormat(False, 3, 2), "truncate").rounding is Rounding.TRUNCATE
