@@ -1,0 +1,107 @@
+import csv
+import json
+import os
+
+import numpy as np
+import pytest
+
+from fxshade.model import DatapathConfig, evaluate
+from fxshade.sim.bench import run_bench
+from fxshade.sim.cli import COMMANDS, build_parser, main
+
+
+def test_every_subcommand_has_help(capsys):
+    for name in COMMANDS:
+        with pytest.raises(SystemExit) as exit_info:
+            main([name, "--help"])
+        assert exit_info.value.code == 0
+        assert "usage: fxshade " + name in capsys.readouterr().out
+
+
+def test_eval(capsys):
+    assert main(["eval", "--cos", "0.98", "--n", "64"]) == 0
+    out = capsys.readouterr().out
+    cos_code = round(0.98 * 65536)
+    y_code = int(evaluate(cos_code, 64))
+    assert f"cos code  {cos_code}" in out and f"y code    {y_code}" in out
+    assert "blinn" in out and "schlick" in out and "ulp" in out
+
+
+def test_eval_rejects_bad_input(capsys):
+    assert main(["eval", "--cos", "nan", "--n", "3"]) == 2
+    assert "--cos must not be NaN" in capsys.readouterr().err
+    assert main(["eval", "--cos", "0.5", "--n", "1024"]) == 2
+    assert "--n must lie in [0.0, 1023.0]" in capsys.readouterr().err
+    assert main(["eval", "--cos", "0.5", "--n", "3", "--cos-frac", "0"]) == 2
+    assert "cos_frac must lie in" in capsys.readouterr().err
+
+
+def test_config_file_and_flags(tmp_path):
+    path = tmp_path / "c.json"
+    DatapathConfig.from_widths(internal_frac=18, squarings=3).save(path)
+    args = build_parser().parse_args(["eval", "--cos", "1", "--n", "1", "--config", str(path)])
+    from fxshade.sim.cliconfig import config_from_args
+    assert config_from_args(args) == DatapathConfig.load(path)
+    args = build_parser().parse_args(["eval", "--cos", "1", "--n", "1", "--config", str(path),
+                                      "--rounding", "truncate"])
+    config = config_from_args(args)
+    assert config.squarings == 3 and config.squares[0].fmt.frac_bits == 18
+    assert config.squares[0].rounding.value == "truncate"
+
+
+def test_vectors_csv(tmp_path):
+    path = tmp_path / "v.csv"
+    assert main(["vectors", "--count", "2000", "--seed", "4", "-o", str(path),
+                 "--cos-frac", "12", "--n-bits", "8"]) == 0
+    config = DatapathConfig.from_widths(cos_frac=12, n_bits=8)
+    with open(path) as file:
+        rows = list(csv.reader(file))
+    assert rows[0] == ["cos_code", "n_code", "y_code"] and len(rows) == 2001
+    data = np.array(rows[1:], dtype=np.int64)
+    assert (data[:, 0] < 0).any() and (data[:, 2] > 0).mean() > 0.3
+    assert np.array_equal(data[:, 2], evaluate(data[:, 0], data[:, 1], config))
+
+
+def test_vectors_exhaustive_hex(tmp_path):
+    stem = tmp_path / "g"
+    assert main(["vectors", "--exhaustive", "-o", f"{stem}.hex", "--cos-frac", "5",
+                 "--n-bits", "4"]) == 0
+    config = DatapathConfig.from_widths(cos_frac=5, n_bits=4)
+    cos_lines = open(f"{stem}_cos.hex").read().split()
+    n_lines = open(f"{stem}_n.hex").read().split()
+    y_lines = open(f"{stem}_y.hex").read().split()
+    assert len(cos_lines) == (1 << 7) * 16 == len(y_lines)
+    cos = np.array([int(v, 16) for v in cos_lines])
+    cos = np.where(cos >= 64, cos - 128, cos)  # two's complement of 7 bits
+    n = np.array([int(v, 16) for v in n_lines])
+    assert sorted(set(zip(cos.tolist(), n.tolist()))) == sorted(
+        (c, k) for c in range(-64, 64) for k in range(16))
+    assert [int(v, 16) for v in y_lines] == evaluate(cos, n, config).tolist()
+    assert all(len(v) == 2 for v in cos_lines) and all(len(v) == 5 for v in y_lines)
+
+
+def test_vectors_leave_nothing_half_written(tmp_path, monkeypatch):
+    import fxshade.sim.vectors as vectors
+    path = tmp_path / "v.csv"
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("disk full")
+    monkeypatch.setattr(vectors.np, "savetxt", broken)
+    with pytest.raises(RuntimeError):
+        vectors.write_csv(str(path), np.arange(3), np.arange(3), np.arange(3))
+    assert os.listdir(tmp_path) == []
+
+
+def test_error_json(capsys):
+    assert main(["error", "--json", "--cos-frac", "8", "--n-bits", "6"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["exhaustive"] and data["inputs"] == (1 << 10) * 64 and data["faithful"]
+
+
+def test_bench_runs_and_agrees_on_inputs(capsys):
+    result = run_bench(count=1 << 15, repeat=1)
+    assert set(result.rates) == {"model", "model-threads", "np.power", "fxpmath"}
+    assert all(rate > 0 for rate in result.rates.values())
+    assert main(["bench", "--count", "20000", "--repeat", "1",
+                 "--distribution", "uniform"]) == 0
+    assert "model / fxpmath" in capsys.readouterr().out
