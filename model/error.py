@@ -64,38 +64,73 @@ def _n_codes(config):
     return config.n.codes()
 
 
+def _lit_pairs(config, n_block):
+    """Every (d, n) with ``t > 0`` for the n codes of ``n_block``, as ``(d, n)`` arrays.
+
+    Where ``t = 0`` (``d n >= 1.0`` at t's full precision) the output is exactly 0 and so is
+    the exact value: those inputs have no error and need not be evaluated.
+    """
+    one_t = config.t_full_format.one
+    one_c = config.cos.one
+    d_max = np.where(n_block > 0, np.minimum(one_c, (one_t - 1) // np.maximum(n_block, 1)),
+                     one_c)
+    lengths = d_max + 1
+    n = np.repeat(n_block, lengths)
+    # d counts 0, 1, ... within each n's run.
+    starts = np.cumsum(lengths) - lengths
+    d = np.arange(len(n), dtype=np.int64) - np.repeat(starts, lengths)
+    return d, n
+
+
 @functools.lru_cache(maxsize=64)
 def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0):
     """Measure a configuration's error against the exact function.
 
-    Every cos code (those outside [0, 1] included) is paired with every n code when there are
-    at most ``limit`` pairs; otherwise ``samples`` pairs are drawn uniformly with the given
-    ``seed``, every cos code in [0, 1] and every n code at least once where they fit.
+    When the input space has at most ``limit`` pairs, every cos code (those outside [0, 1]
+    included) is paired with every n code. Codes below 0 and above 1.0 clamp to the same
+    ``d = 1 - c`` as 0 and 1.0, and wherever ``t = 0`` both the output and the exact value
+    are 0; so the lit inputs ``0 <= c <= 1, t > 0`` are evaluated and every other input is
+    counted with the error of the input it equals. ``tests/test_model_error.py`` checks this
+    against a literal enumeration of every input of the default configuration.
+
+    Otherwise ``samples`` pairs are drawn uniformly with the given ``seed``.
 
     Returns
     -------
     ErrorBound
     """
     config = DatapathConfig() if config is None else config
-    cos_codes = config.cos.codes() if config.cos.word_bits <= 40 else None
-    n_codes = _n_codes(config) if config.n.word_bits <= 40 else None
-    total = (1 << config.cos.word_bits) * (1 if config.n_const is not None
-                                           else 1 << config.n.word_bits)
+    n_count = 1 if config.n_const is not None else 1 << config.n.word_bits
+    total = (1 << config.cos.word_bits) * n_count
     worst = (-1.0, 0, 0)
     total_error = 0.0
     count = 0
     if total <= limit:
-        block = max(1, (1 << 22) // len(cos_codes))
-        for start in range(0, len(n_codes), block):
-            n_block = n_codes[start:start + block]
-            cos_grid, n_grid = np.meshgrid(cos_codes, n_block, indexing="ij", copy=False)
-            err = error_ulp(cos_grid, n_grid, config)
+        one = config.cos.one
+        # How many cos codes share d = 0 (c >= 1) and d = 1 (c <= 0).
+        weight_top = config.cos.max_code - one + 1
+        weight_bottom = 1 - config.cos.min_code
+        n_codes = _n_codes(config)
+        block = 1 << 22
+        start = 0
+        while start < len(n_codes):
+            # Enough n codes for about `block` lit pairs.
+            stop = start + 1
+            pairs = 0
+            while stop < len(n_codes) and pairs < block:
+                k = int(n_codes[stop])
+                pairs += min(one, (config.t_full_format.one - 1) // k if k else one) + 1
+                stop += 1
+            d, n = _lit_pairs(config, n_codes[start:stop])
+            cos = one - d
+            err = error_ulp(cos, n, config)
             index = int(np.argmax(err))
-            if err.flat[index] > worst[0]:
-                worst = (float(err.flat[index]), int(cos_grid.flat[index]),
-                         int(n_grid.flat[index]))
-            total_error += float(err.sum())
-            count += err.size
+            if err[index] > worst[0]:
+                worst = (float(err[index]), int(cos[index]), int(n[index]))
+            weights = np.where(d == 0, weight_top, np.where(d == one, weight_bottom, 1))
+            total_error += float(np.dot(err, weights))
+            start = stop
+        count = total
         exhaustive = True
     else:
         rng = np.random.default_rng(seed)

@@ -1,15 +1,41 @@
 import numpy as np
+import pytest
 
 from fxshade.model import DatapathConfig, error_bound, error_ulp, evaluate, seed_exact
 
 
+def literal_enumeration(config):
+    """Max and mean error over every cos code times every n code, evaluated one by one."""
+    worst, total = 0.0, 0.0
+    cos = config.cos.codes()
+    for n in config.n.codes().reshape(-1, 16):
+        err = error_ulp(cos[:, None], n[None, :], config)
+        worst = max(worst, float(err.max()))
+        total += float(err.sum())
+    return worst, total / (cos.size * (1 << config.n.word_bits))
+
+
 def test_default_configuration_is_faithful_over_every_input():
-    bound = error_bound(DatapathConfig())
-    assert bound.exhaustive and bound.inputs == (1 << 18) * 1024
-    assert bound.faithful and 0.5 <= bound.max_ulp < 1.0
     config = DatapathConfig()
-    worst = error_ulp(bound.worst_cos_code, bound.worst_n_code, config)
-    assert float(worst) == bound.max_ulp
+    worst, mean = literal_enumeration(config)
+    assert worst < 1.0
+    bound = error_bound(config)
+    assert bound.exhaustive and bound.inputs == (1 << 18) * 1024
+    assert bound.faithful and bound.max_ulp == worst
+    assert np.isclose(bound.mean_ulp, mean, rtol=1e-9)
+    assert float(error_ulp(bound.worst_cos_code, bound.worst_n_code, config)) == worst
+
+
+@pytest.mark.parametrize("config", [
+    DatapathConfig.from_widths(cos_frac=9, n_bits=7, internal_frac=10, normalization="seed",
+                               recip_frac_bits=14),
+    DatapathConfig.from_widths(cos_frac=9, n_bits=6, n_frac=2, squarings=3, internal_frac=12,
+                               rounding="truncate"),
+])
+def test_bound_equals_literal_enumeration(config):
+    worst, mean = literal_enumeration(config)
+    bound = error_bound(config)
+    assert bound.max_ulp == worst and np.isclose(bound.mean_ulp, mean, rtol=1e-9)
 
 
 def test_bound_is_the_maximum_over_an_enumeration():
