@@ -19,6 +19,7 @@ COMMANDS = {
     "bench": "fxshade.sim.cmd_bench",
     "error": "fxshade.sim.cmd_error",
     "verilog": "fxshade.sim.cmd_verilog",
+    "cosim": "fxshade.sim.cmd_cosim",
 }
 
 

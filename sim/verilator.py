@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from fxshade.model import DatapathConfig, evaluate
+from fxshade.model.datapath import default_threads
 
 __all__ = ["VerilatorError", "Build", "Mismatch", "CosimReport", "verilator_root",
            "verilator_version", "cache_root", "build", "build_config", "n_code_spread",
@@ -59,6 +60,11 @@ RUNTIME_OBJECTS = ("verilated.o", "verilated_threads.o")
 CHUNK_VECTORS = 1 << 20
 
 _HARNESS = Path(__file__).with_name("cosim_harness.cpp")
+
+
+def _model_threads():
+    # The harness keeps one core busy; the model gets the others.
+    return max(1, default_threads() - 1)
 
 
 class VerilatorError(RuntimeError):
@@ -608,6 +614,7 @@ def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, s
         command = [str(build_.executable), "grid", str(cos_lo), str(cos_count), str(n_file), "-",
                    *_options(build_, backpressure, gaps, seed)]
         start = time.perf_counter()
+        threads = _model_threads()
         first_row = 0
         with _Harness(command, build_.y_dtype, sizes) as harness:
             for got in harness.chunks():
@@ -617,7 +624,7 @@ def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, s
                 for row in range(rows):
                     n_row = None if n_const else n[first_row + row]
                     expected[row * cos_count:(row + 1) * cos_count] = evaluate(
-                        cos_row, n_row, model_config)
+                        cos_row, n_row, model_config, threads=threads)
 
                 def inputs_at(i, first_row=first_row):
                     n_code = config.n_const if n_const else int(n[first_row + i // cos_count])
@@ -649,12 +656,13 @@ def cosim_vectors(config, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0
     with tempfile.TemporaryDirectory(prefix="fxshade-cosim-") as tmp:
         command = _file_command(build_, cos, n, Path(tmp), "-", backpressure, gaps, seed)
         start = time.perf_counter()
+        threads = _model_threads()
         first = 0
         with _Harness(command, build_.y_dtype, sizes) as harness:
             for got in harness.chunks():
                 stop = first + len(got)
                 n_chunk = None if n is None else n[first:stop]
-                expected = evaluate(cos[first:stop], n_chunk, model_config)
+                expected = evaluate(cos[first:stop], n_chunk, model_config, threads=threads)
 
                 def inputs_at(i, first=first):
                     n_code = config.n_const if n is None else int(n[first + i])
