@@ -7,7 +7,7 @@ from .datapath import evaluate
 from .reference import (blinn, phong, schlick, lyon, seed, seed_exact, seed_norm, blinn_norm,
                         blinn_exact_norm)
 from .opcount import OpCount, OPERATION_COUNTS, operation_count
-from .error import ErrorBound, error_ulp, error_bound
+from .error import ErrorBound, error_ulp, error_bound, lit_inputs
 
 __all__ = [
     "FixedFormat", "Rounding", "requantize", "check_codes",
@@ -16,5 +16,5 @@ __all__ = [
     "blinn", "phong", "schlick", "lyon", "seed", "seed_exact", "seed_norm", "blinn_norm",
     "blinn_exact_norm",
     "OpCount", "OPERATION_COUNTS", "operation_count",
-    "ErrorBound", "error_ulp", "error_bound",
+    "ErrorBound", "error_ulp", "error_bound", "lit_inputs",
 ]

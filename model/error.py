@@ -9,11 +9,12 @@ from .config import DatapathConfig
 from .datapath import evaluate
 from .reference import seed_exact
 
-__all__ = ["ErrorBound", "error_ulp", "error_bound", "EXHAUSTIVE_LIMIT"]
+__all__ = ["ErrorBound", "error_ulp", "error_bound", "lit_inputs", "EXHAUSTIVE_LIMIT"]
 
 
-#: Input spaces up to this many (cos, n) pairs are enumerated completely by :func:`error_bound`.
-EXHAUSTIVE_LIMIT = 1 << 30
+#: :func:`error_bound` enumerates every input when at most this many of them are lit (t > 0):
+#: about a minute of work on one core.
+EXHAUSTIVE_LIMIT = 1 << 31
 
 
 @dataclass(frozen=True)
@@ -27,7 +28,9 @@ class ErrorBound:
     worst_cos_code, worst_n_code : int
         An input where ``max_ulp`` is reached.
     inputs : int
-        How many (cos, n) pairs were evaluated.
+        How many (cos, n) pairs the figures cover.
+    evaluated : int
+        How many of them were evaluated (the others equal one of those, or are dark).
     exhaustive : bool
         Whether these were every pair of the input space (then ``max_ulp`` is a proof, not an
         estimate).
@@ -37,6 +40,7 @@ class ErrorBound:
     worst_cos_code: int
     worst_n_code: int
     inputs: int
+    evaluated: int
     exhaustive: bool
 
     @property
@@ -47,7 +51,8 @@ class ErrorBound:
     def to_dict(self):
         return {"max_ulp": self.max_ulp, "mean_ulp": self.mean_ulp,
                 "worst_cos_code": self.worst_cos_code, "worst_n_code": self.worst_n_code,
-                "inputs": self.inputs, "exhaustive": self.exhaustive,
+                "inputs": self.inputs, "evaluated": self.evaluated,
+                "exhaustive": self.exhaustive,
                 "faithful": self.faithful}
 
 
@@ -64,17 +69,26 @@ def _n_codes(config):
     return config.n.codes()
 
 
+def _lit_lengths(config, n_codes):
+    """For each n code, how many d codes keep t > 0 (d = 0, 1, ... up to that count - 1)."""
+    one_t = config.t_full_format.one
+    one_c = config.cos.one
+    return np.where(n_codes > 0,
+                    np.minimum(one_c, (one_t - 1) // np.maximum(n_codes, 1)), one_c) + 1
+
+
+def lit_inputs(config):
+    """How many inputs with 0 <= c <= 1 have t > 0: the work of an exhaustive bound."""
+    return int(_lit_lengths(config, _n_codes(config)).sum())
+
+
 def _lit_pairs(config, n_block):
     """Every (d, n) with ``t > 0`` for the n codes of ``n_block``, as ``(d, n)`` arrays.
 
     Where ``t = 0`` (``d n >= 1.0`` at t's full precision) the output is exactly 0 and so is
     the exact value: those inputs have no error and need not be evaluated.
     """
-    one_t = config.t_full_format.one
-    one_c = config.cos.one
-    d_max = np.where(n_block > 0, np.minimum(one_c, (one_t - 1) // np.maximum(n_block, 1)),
-                     one_c)
-    lengths = d_max + 1
+    lengths = _lit_lengths(config, n_block)
     n = np.repeat(n_block, lengths)
     # d counts 0, 1, ... within each n's run.
     starts = np.cumsum(lengths) - lengths
@@ -86,8 +100,8 @@ def _lit_pairs(config, n_block):
 def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0):
     """Measure a configuration's error against the exact function.
 
-    When the input space has at most ``limit`` pairs, every cos code (those outside [0, 1]
-    included) is paired with every n code. Codes below 0 and above 1.0 clamp to the same
+    When at most ``limit`` inputs are lit (:func:`lit_inputs`), every cos code (those outside
+    [0, 1] included) is paired with every n code. Codes below 0 and above 1.0 clamp to the same
     ``d = 1 - c`` as 0 and 1.0, and wherever ``t = 0`` both the output and the exact value
     are 0; so the lit inputs ``0 <= c <= 1, t > 0`` are evaluated and every other input is
     counted with the error of the input it equals. ``tests/test_model_error.py`` checks this
@@ -104,23 +118,19 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0)
     total = (1 << config.cos.word_bits) * n_count
     worst = (-1.0, 0, 0)
     total_error = 0.0
-    count = 0
-    if total <= limit:
+    count = evaluated = 0
+    if config.n.word_bits <= 40 and lit_inputs(config) <= limit:
         one = config.cos.one
         # How many cos codes share d = 0 (c >= 1) and d = 1 (c <= 0).
         weight_top = config.cos.max_code - one + 1
         weight_bottom = 1 - config.cos.min_code
         n_codes = _n_codes(config)
-        block = 1 << 22
-        start = 0
-        while start < len(n_codes):
-            # Enough n codes for about `block` lit pairs.
-            stop = start + 1
-            pairs = 0
-            while stop < len(n_codes) and pairs < block:
-                k = int(n_codes[stop])
-                pairs += min(one, (config.t_full_format.one - 1) // k if k else one) + 1
-                stop += 1
+        # Blocks of n codes of about 4 M lit pairs each.
+        ends = np.cumsum(_lit_lengths(config, n_codes))
+        cuts = np.searchsorted(ends, np.arange(1, ends[-1] // (1 << 22) + 1) * (1 << 22))
+        bounds = np.unique(np.concatenate([[0], np.minimum(cuts + 1, len(n_codes)),
+                                            [len(n_codes)]]))
+        for start, stop in zip(bounds[:-1], bounds[1:]):
             d, n = _lit_pairs(config, n_codes[start:stop])
             cos = one - d
             err = error_ulp(cos, n, config)
@@ -129,7 +139,7 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0)
                 worst = (float(err[index]), int(cos[index]), int(n[index]))
             weights = np.where(d == 0, weight_top, np.where(d == one, weight_bottom, 1))
             total_error += float(np.dot(err, weights))
-            start = stop
+            evaluated += err.size
         count = total
         exhaustive = True
     else:
@@ -149,7 +159,8 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0)
                 worst = (float(err[index]), int(cos[index]), int(n[index]))
             total_error += float(err.sum())
             count += size
+            evaluated += size
         exhaustive = False
     return ErrorBound(max_ulp=worst[0], mean_ulp=total_error / count,
                       worst_cos_code=worst[1], worst_n_code=worst[2], inputs=count,
-                      exhaustive=exhaustive)
+                      evaluated=evaluated, exhaustive=exhaustive)
