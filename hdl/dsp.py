@@ -1,0 +1,239 @@
+"""Pipelined multipliers with a declared latency, optionally mapped onto FPGA DSP primitives.
+
+Yosys infers a DSP block for ``a * b`` but not its internal registers: on an ECP5 the product
+then runs between fabric registers and the design closes at about 140 MHz, whereas a
+MULT18X18D with its input, pipeline and output registers enabled closes above 500 MHz.
+:class:`Multiplier` makes that mapping explicit and target-aware while keeping one behaviour:
+
+* ``target="generic"``: ``a * b`` with ``input_regs`` and ``output_regs`` register stages;
+  plain Verilog, simulatable anywhere.
+* ``target="ecp5"``: the operands are cut into 18-bit limbs; each pair of limbs is one
+  MULT18X18D with its A/B input, pipeline and output registers (3 cycles), followed by a
+  fabric register (1 cycle): the route from a DSP output into the fabric takes about 1.4 ns
+  on an LFE5U-25F, too long to share a cycle with an adder at 300 MHz. The partial products
+  are summed by a binary tree of fabric adders with a register after each level; the low bits
+  of a sum that only one term covers pass by its adder, which keeps the carry chains short.
+  With ``behavioural=True`` the same register structure is built from Amaranth arithmetic, for
+  simulation (Yosys's ECP5 library has no simulation model of MULT18X18D, only a blackbox).
+
+In every form, a product taken while ``en`` is high at ``latency`` enabled clock edges appears
+on ``p``; all registers update only while ``en`` is high, so a global-stall pipeline passes
+its stall as ``~en``. The registers have no reset: they carry payload, not valid bits.
+"""
+
+from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+__all__ = ["Multiplier", "multiplier_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
+           "ECP5_DSP_LATENCY"]
+
+
+MULTIPLIER_TARGETS = ("generic", "ecp5")
+
+#: The unsigned operand width of one MULT18X18D (``SIGNEDA = SIGNEDB = 0``).
+ECP5_LIMB_BITS = 18
+
+#: Register stages of one ECP5 limb product: the MULT18X18D's A/B input, pipeline and output
+#: registers, and the fabric register the product lands in.
+ECP5_DSP_LATENCY = 4
+
+
+def _check_width(name, value):
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 256:
+        raise ValueError(f"{name} must be an int in [1, 256], not {value!r}")
+
+
+def _limbs(width):
+    """``(low bit, width)`` of each 18-bit limb of a ``width``-bit operand, low limb first."""
+    return [(low, min(ECP5_LIMB_BITS, width - low)) for low in range(0, width, ECP5_LIMB_BITS)]
+
+
+def _ecp5_tiles(a_width, b_width):
+    return len(_limbs(a_width)) * len(_limbs(b_width))
+
+
+def multiplier_latency(a_width, b_width, target="generic", input_regs=0, output_regs=0):
+    """The latency of ``Multiplier(a_width, b_width, target=target, ...)``, without building it.
+
+    Generic: ``input_regs + output_regs``; ECP5: :data:`ECP5_DSP_LATENCY` plus one cycle per
+    level of the adder tree that sums the limb products.
+    """
+    _check_width("a_width", a_width)
+    _check_width("b_width", b_width)
+    if target == "generic":
+        return input_regs + output_regs
+    if target == "ecp5":
+        return ECP5_DSP_LATENCY + (_ecp5_tiles(a_width, b_width) - 1).bit_length()
+    raise ValueError(f"target must be one of {', '.join(map(repr, MULTIPLIER_TARGETS))}, "
+                     f"not {target!r}")
+
+
+class Multiplier(wiring.Component):
+    """An unsigned ``a_width`` x ``b_width`` multiplier with a fixed latency.
+
+    Parameters
+    ----------
+    a_width, b_width : int
+        Operand widths, 1 to 256.
+    target : str
+        ``"generic"`` or ``"ecp5"`` (see the module documentation).
+    input_regs, output_regs : int
+        Generic target only: register stages before and after the product, 0 to 4 each.
+    behavioural : bool
+        ECP5 target only: build the DSP's register structure from Amaranth arithmetic instead
+        of instantiating MULT18X18D, for simulation.
+
+    Attributes
+    ----------
+    latency : int
+        Enabled clock edges from operands to product; 0 means combinational.
+    dsp_blocks : int
+        MULT18X18D instances (0 for the generic target).
+
+    Members
+    -------
+    en : ``In(1)``
+        Clock enable of every register.
+    a : ``In(unsigned(a_width))``
+    b : ``In(unsigned(b_width))``
+    p : ``Out(unsigned(a_width + b_width))``
+        ``a * b``, exact, ``latency`` enabled clock edges after ``a`` and ``b``.
+    """
+
+    def __init__(self, a_width, b_width, *, target="generic", input_regs=0, output_regs=0,
+                 behavioural=False):
+        _check_width("a_width", a_width)
+        _check_width("b_width", b_width)
+        if target not in MULTIPLIER_TARGETS:
+            raise ValueError(f"target must be one of {', '.join(map(repr, MULTIPLIER_TARGETS))}"
+                             f", not {target!r}")
+        for name, value in (("input_regs", input_regs), ("output_regs", output_regs)):
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 4:
+                raise ValueError(f"{name} must be an int in [0, 4], not {value!r}")
+        if target != "generic" and (input_regs or output_regs):
+            raise ValueError(f"input_regs and output_regs apply to the generic target only; the "
+                             f"{target} target has the DSP's own registers")
+        if target == "generic" and behavioural:
+            raise ValueError("behavioural applies to the ecp5 target only (the generic target "
+                             "is behavioural already)")
+        self._a_width = a_width
+        self._b_width = b_width
+        self._target = target
+        self._input_regs = input_regs
+        self._output_regs = output_regs
+        self._behavioural = behavioural
+        super().__init__({
+            "en": In(1),
+            "a": In(unsigned(a_width)),
+            "b": In(unsigned(b_width)),
+            "p": Out(unsigned(a_width + b_width)),
+        })
+
+    @property
+    def target(self):
+        return self._target
+
+    @property
+    def tiles(self):
+        """How many limb products the ECP5 mapping has (1 for the generic target)."""
+        if self._target == "generic":
+            return 1
+        return _ecp5_tiles(self._a_width, self._b_width)
+
+    @property
+    def adder_levels(self):
+        """Registered adder-tree levels after the DSPs (ECP5 target)."""
+        return (self.tiles - 1).bit_length() if self._target != "generic" else 0
+
+    @property
+    def latency(self):
+        return multiplier_latency(self._a_width, self._b_width, self._target, self._input_regs,
+                                  self._output_regs)
+
+    @property
+    def dsp_blocks(self):
+        return 0 if self._target == "generic" else self.tiles
+
+    def _register(self, m, value, name):
+        reg = Signal(value.shape(), name=name, reset_less=True)
+        with m.If(self.en):
+            m.d.sync += reg.eq(value)
+        return reg
+
+    def elaborate(self, platform):
+        m = Module()
+        if self._target == "generic":
+            a, b = self.a, self.b
+            for index in range(self._input_regs):
+                a = self._register(m, a, f"a_reg{index}")
+                b = self._register(m, b, f"b_reg{index}")
+            product = a * b
+            for index in range(self._output_regs):
+                product = self._register(m, product, f"p_reg{index}")
+            m.d.comb += self.p.eq(product)
+            return m
+
+        terms = []  # (value, shift): the term is value << shift.
+        for a_low, a_bits in _limbs(self._a_width):
+            for b_low, b_bits in _limbs(self._b_width):
+                a_limb = self.a[a_low:a_low + a_bits]
+                b_limb = self.b[b_low:b_low + b_bits]
+                name = f"tile_a{a_low}_b{b_low}"
+                terms.append((self._tile(m, a_limb, b_limb, name), a_low + b_low))
+        terms.sort(key=lambda term: term[1])
+        level = 0
+        while len(terms) > 1:
+            summed = []
+            for index in range(0, len(terms), 2):
+                if index + 1 == len(terms):
+                    value, shift = terms[index]
+                else:
+                    (low, low_shift), (high, high_shift) = terms[index:index + 2]
+                    gap = high_shift - low_shift
+                    value, shift = (Cat(low[:gap], low[gap:] + high) if gap < len(low)
+                                    else Cat(low, C(0, gap - len(low)), high)), low_shift
+                summed.append((self._register(m, value, f"sum{level}_{index // 2}"), shift))
+            terms = summed
+            level += 1
+        assert level == self.adder_levels
+        value, shift = terms[0]
+        # The sum of the partial products is the exact product, below 2**(a_width + b_width).
+        m.d.comb += self.p.eq(Cat(C(0, shift), value)[:self._a_width + self._b_width])
+        return m
+
+    def _tile(self, m, a_limb, b_limb, name):
+        """One limb product through the MULT18X18D's three register stages and a landing one."""
+        width = len(a_limb) + len(b_limb)
+        if self._behavioural:
+            a_reg = self._register(m, a_limb, f"{name}_a")
+            b_reg = self._register(m, b_limb, f"{name}_b")
+            pipe = self._register(m, a_reg * b_reg, f"{name}_pipe")
+            out = self._register(m, pipe, f"{name}_out")
+            return self._register(m, out, f"{name}_land")
+        a_in = Signal(ECP5_LIMB_BITS, name=f"{name}_a_in")
+        b_in = Signal(ECP5_LIMB_BITS, name=f"{name}_b_in")
+        p_out = Signal(2 * ECP5_LIMB_BITS, name=f"{name}_p_out")
+        product = Signal(unsigned(width), name=f"{name}_p")
+        m.d.comb += [a_in.eq(a_limb), b_in.eq(b_limb), product.eq(p_out[:width])]
+        landed = self._register(m, product, f"{name}_land")
+        ports = {}
+        for bit in range(ECP5_LIMB_BITS):
+            ports[f"i_A{bit}"] = a_in[bit]
+            ports[f"i_B{bit}"] = b_in[bit]
+            ports[f"i_C{bit}"] = 0
+        for bit in range(2 * ECP5_LIMB_BITS):
+            ports[f"o_P{bit}"] = p_out[bit]
+        for index in range(4):
+            ports[f"i_CLK{index}"] = ClockSignal("sync") if index == 0 else 0
+            ports[f"i_CE{index}"] = self.en if index == 0 else 0
+            ports[f"i_RST{index}"] = 0
+        m.submodules[name] = Instance(
+            "MULT18X18D",
+            p_REG_INPUTA_CLK="CLK0", p_REG_INPUTB_CLK="CLK0", p_REG_PIPELINE_CLK="CLK0",
+            p_REG_OUTPUT_CLK="CLK0", p_REG_INPUTA_CE="CE0", p_REG_INPUTB_CE="CE0",
+            p_REG_PIPELINE_CE="CE0", p_REG_OUTPUT_CE="CE0", p_GSR="DISABLED",
+            p_RESETMODE="SYNC",
+            i_SIGNEDA=0, i_SIGNEDB=0, i_SOURCEA=0, i_SOURCEB=0,
+            **ports)
+        return landed

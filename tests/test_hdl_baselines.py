@@ -1,0 +1,268 @@
+"""The baseline units and the DSP multiplier in Amaranth's simulator, bit for bit against the
+models, under random input gaps and output backpressure."""
+
+import random
+
+import numpy as np
+import pytest
+from amaranth.hdl import ClockDomain, Elaboratable, Module
+from amaranth.sim import Simulator
+
+from fxshade.hdl.baselines import PipelinedDivider, PowUnit, SchlickUnit, verilog
+from fxshade.hdl.dsp import Multiplier, multiplier_latency
+from fxshade.hdl.lobe import LobeUnit
+from fxshade.model import DatapathConfig, FixedFormat, Rounding, Stage, evaluate
+from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schlick_evaluate
+
+
+def schlick_small(rounding="nearest", n_frac=1):
+    return SchlickConfig(cos=FixedFormat(True, 8, 6), n=FixedFormat(False, 4, n_frac),
+                         out=Stage(FixedFormat(False, 7, 6), Rounding.parse(rounding)))
+
+
+def pow_small(rounding="nearest", n_bits=4):
+    return PowConfig(cos=FixedFormat(True, 8, 6), n=FixedFormat(False, n_bits, 0),
+                     internal=Stage(FixedFormat(False, 10, 9), Rounding.parse(rounding)),
+                     out=Stage(FixedFormat(False, 7, 6), Rounding.parse(rounding)))
+
+
+def corners(cos_fmt, n_fmt):
+    cos = {cos_fmt.one, cos_fmt.one - 1, 0, 1, -1, -cos_fmt.one, cos_fmt.min_code,
+           cos_fmt.max_code}
+    n = {0, 1, n_fmt.max_code, n_fmt.one}
+    return sorted((c, k) for c in cos for k in n if cos_fmt.holds(c) and n_fmt.holds(k))
+
+
+def stream_run(unit, samples, seed=0, gaps=0.3, stalls=0.3):
+    """Drive ``samples`` through ``unit`` with random gaps and backpressure.
+
+    Returns the outputs in order and, per output, the unstalled edges between the acceptance
+    and the presentation of its sample.
+    """
+    rng = random.Random(seed)
+    sim = Simulator(unit)
+    sim.add_clock(1e-6)
+    outputs, latencies = [], []
+
+    async def testbench(ctx):
+        sent, cycle, edges = 0, 0, 0
+        accepted = []   # unstalled-edge count at each acceptance
+        while len(outputs) < len(samples) and cycle < 40 * len(samples) + 200:
+            ready = rng.random() >= stalls
+            ctx.set(unit.output.ready, int(ready))
+            if sent < len(samples) and rng.random() >= gaps:
+                ctx.set(unit.input.valid, 1)
+                ctx.set(unit.input.payload.cos, samples[sent][0])
+                ctx.set(unit.input.payload.n, samples[sent][1])
+            else:
+                ctx.set(unit.input.valid, 0)
+            fire_in = ctx.get(unit.input.valid) and ctx.get(unit.input.ready)
+            fire_out = ctx.get(unit.output.valid) and ready
+            stalled = ctx.get(unit.output.valid) and not ready
+            if fire_out:
+                outputs.append(ctx.get(unit.output.payload))
+                latencies.append(edges - accepted[len(outputs) - 1])
+            await ctx.tick()
+            if not stalled:
+                edges += 1
+            if fire_in:
+                accepted.append(edges - 1)
+                sent += 1
+            cycle += 1
+
+    sim.add_testbench(testbench)
+    sim.run()
+    return outputs, latencies
+
+
+def check_unit(unit, evaluate_fn, config, samples, seed=0):
+    outputs, latencies = stream_run(unit, samples, seed=seed)
+    cos = np.array([c for c, _ in samples])
+    n = np.array([k for _, k in samples])
+    assert outputs == evaluate_fn(cos, n, config).tolist()
+    assert set(latencies) == {unit.latency}
+
+
+@pytest.mark.parametrize("rounding", ["nearest", "truncate"])
+@pytest.mark.parametrize("n_frac", [0, 2])
+def test_schlick_unit_bit_exact(rounding, n_frac):
+    config = schlick_small(rounding, n_frac)
+    rng = random.Random(1)
+    samples = corners(config.cos, config.n) + [
+        (rng.randint(config.cos.min_code, config.cos.max_code),
+         rng.randint(0, config.n.max_code)) for _ in range(120)]
+    check_unit(SchlickUnit(config), schlick_evaluate, config, samples)
+
+
+@pytest.mark.parametrize("rounding", ["nearest", "truncate"])
+@pytest.mark.parametrize("n_bits", [1, 2, 5])
+def test_pow_unit_bit_exact(rounding, n_bits):
+    config = pow_small(rounding, n_bits)
+    rng = random.Random(2)
+    samples = corners(config.cos, config.n) + [
+        (rng.randint(config.cos.min_code, config.cos.max_code),
+         rng.randint(0, config.n.max_code)) for _ in range(120)]
+    check_unit(PowUnit(config), pow_evaluate, config, samples)
+
+
+@pytest.mark.parametrize("unit_class,evaluate_fn,config", [
+    (SchlickUnit, schlick_evaluate,
+     SchlickConfig(cos=FixedFormat(True, 20, 18), n=FixedFormat(False, 3, 0),
+                   out=Stage(FixedFormat(False, 5, 4)))),
+    (PowUnit, pow_evaluate,
+     PowConfig(cos=FixedFormat(True, 8, 6), n=FixedFormat(False, 3, 0),
+               internal=Stage(FixedFormat(False, 20, 19)), out=Stage(FixedFormat(False, 7, 6)))),
+])
+def test_units_with_ecp5_multiplier_structure(unit_class, evaluate_fn, config):
+    # Operands wider than 18 bits: several limb products and an adder tree.
+    unit = unit_class(config, target="ecp5", behavioural=True)
+    rng = random.Random(3)
+    samples = corners(config.cos, config.n) + [
+        (rng.randint(config.cos.min_code, config.cos.max_code),
+         rng.randint(0, config.n.max_code)) for _ in range(60)]
+    check_unit(unit, evaluate_fn, config, samples)
+
+
+@pytest.mark.parametrize("squarings", [3, 5])
+def test_lyon_is_the_lobe_unit_with_other_squarings(squarings):
+    config = DatapathConfig.from_widths(cos_frac=6, n_bits=4, internal_frac=8, out_frac=6,
+                                        squarings=squarings)
+    unit = LobeUnit(config)
+    rng = random.Random(squarings)
+    samples = corners(config.cos, config.n) + [
+        (rng.randint(config.cos.min_code, config.cos.max_code), rng.randint(0, 15))
+        for _ in range(60)]
+    outputs, latencies = stream_run(unit, samples)
+    cos = np.array([c for c, _ in samples])
+    n = np.array([k for _, k in samples])
+    assert outputs == evaluate(cos, n, config).tolist()
+    assert set(latencies) == {unit.latency}
+
+
+class _Resettable(Elaboratable):
+    """A unit in an explicit sync domain, whose reset the testbench drives."""
+
+    def __init__(self, unit):
+        self.unit = unit
+        self.domain = ClockDomain("sync")
+
+    def elaborate(self, platform):
+        m = Module()
+        m.domains.sync = self.domain
+        m.submodules.unit = self.unit
+        return m
+
+
+@pytest.mark.parametrize("make", [lambda: SchlickUnit(schlick_small()),
+                                  lambda: PowUnit(pow_small())])
+def test_reset_mid_stream(make):
+    unit = make()
+    top = _Resettable(unit)
+    sim = Simulator(top)
+    sim.add_clock(1e-6)
+    valid_after_reset = []
+
+    async def testbench(ctx):
+        ctx.set(unit.output.ready, 1)
+        for code in range(unit.latency // 2 + 2):
+            ctx.set(unit.input.valid, 1)
+            ctx.set(unit.input.payload.cos, code)
+            await ctx.tick()
+        ctx.set(unit.input.valid, 0)
+        ctx.set(top.domain.rst, 1)
+        await ctx.tick()
+        ctx.set(top.domain.rst, 0)
+        for _ in range(unit.latency + 3):
+            valid_after_reset.append(ctx.get(unit.output.valid))
+            await ctx.tick()
+
+    sim.add_testbench(testbench)
+    sim.run()
+    assert not any(valid_after_reset)
+
+
+def test_divider_stages():
+    divider = PipelinedDivider(6, 5)
+    sim = Simulator(divider)
+    sim.add_clock(1e-6)
+    pairs = [(num, den) for den in range(1, 64, 5) for num in range(0, den + 1, 3)]
+    got = []
+
+    async def testbench(ctx):
+        ctx.set(divider.en, 1)
+        for index in range(len(pairs) + divider.latency):
+            if index < len(pairs):
+                ctx.set(divider.num, pairs[index][0])
+                ctx.set(divider.den, pairs[index][1])
+            if index >= divider.latency:
+                got.append(ctx.get(divider.q))
+            await ctx.tick()
+
+    sim.add_testbench(testbench)
+    sim.run()
+    assert got == [(num << 4) // den for num, den in pairs]
+
+
+@pytest.mark.parametrize("kwargs,widths", [
+    ({"target": "generic"}, (7, 5)),
+    ({"target": "generic", "input_regs": 1, "output_regs": 2}, (7, 5)),
+    ({"target": "ecp5", "behavioural": True}, (18, 18)),
+    ({"target": "ecp5", "behavioural": True}, (23, 21)),
+    ({"target": "ecp5", "behavioural": True}, (40, 9)),
+])
+def test_multiplier_latency_and_product(kwargs, widths):
+    a_width, b_width = widths
+    multiplier = Multiplier(a_width, b_width, **kwargs)
+    assert multiplier.latency == multiplier_latency(a_width, b_width, kwargs["target"],
+                                                    kwargs.get("input_regs", 0),
+                                                    kwargs.get("output_regs", 0))
+    rng = random.Random(4)
+    pairs = [((1 << a_width) - 1, (1 << b_width) - 1), (0, 0)] + [
+        (rng.getrandbits(a_width), rng.getrandbits(b_width)) for _ in range(40)]
+    sim = Simulator(multiplier)
+    if multiplier.latency:
+        sim.add_clock(1e-6)
+    # en low at some steps: nothing moves then, so the pipeline counts enabled edges only.
+    enables = [rng.random() < 0.8 for _ in pairs]
+    fed, observed = [], []
+
+    async def testbench(ctx):
+        for (a, b), en in zip(pairs + [(0, 0)] * (multiplier.latency + 1),
+                              enables + [True] * (multiplier.latency + 1)):
+            ctx.set(multiplier.a, a)
+            ctx.set(multiplier.b, b)
+            ctx.set(multiplier.en, int(en))
+            if en:
+                fed.append(a * b)
+                observed.append(ctx.get(multiplier.p))
+            if multiplier.latency:
+                await ctx.tick()
+            else:
+                await ctx.delay(1e-6)
+
+    sim.add_testbench(testbench)
+    sim.run()
+    latency = multiplier.latency
+    # The product of the operands held at an enabled edge appears `latency` enabled edges on.
+    assert observed[latency:] == fed[:len(observed) - latency]
+
+
+def test_multiplier_rejects_bad_arguments():
+    with pytest.raises(ValueError, match="a_width"):
+        Multiplier(0, 4)
+    with pytest.raises(ValueError, match="target"):
+        Multiplier(4, 4, target="xilinx")
+    with pytest.raises(ValueError, match="input_regs"):
+        Multiplier(4, 4, target="ecp5", input_regs=1)
+    with pytest.raises(ValueError, match="behavioural"):
+        Multiplier(4, 4, behavioural=True)
+
+
+def test_baseline_verilog_export():
+    text, sidecar = verilog(SchlickUnit(schlick_small()), "schlick")
+    assert "module schlick(" in text and "divider" in text
+    assert sidecar["latency_cycles"] == SchlickUnit(schlick_small()).latency
+    assert sidecar["ports"]["out_y"]["width"] == 7
+    assert "/work" not in text and "src" not in text
+    with pytest.raises(ValueError, match="name"):
+        verilog(PowUnit(pow_small()), "1bad")
