@@ -20,6 +20,8 @@ COMMANDS = {
     "error": "fxshade.sim.cmd_error",
     "verilog": "fxshade.sim.cmd_verilog",
     "cosim": "fxshade.sim.cmd_cosim",
+    "synth": "fxshade.sim.cmd_synth",
+    "compare": "fxshade.sim.cmd_compare",
 }
 
 

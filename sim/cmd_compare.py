@@ -1,0 +1,285 @@
+"""``fxshade compare``: every design side by side at matched output formats.
+
+For each design of :data:`~fxshade.sim.designs.DESIGNS` at the formats of one lobe
+configuration: the error of its bit-accurate model against float Blinn ``c**n``, its FPGA
+cost and Fmax (:func:`fxshade.sim.synth.synthesize`), and a division check on its netlist.
+Writes ``compare.csv``, ``compare.json``, ``compare.md`` and ``compare.png`` to a folder.
+
+Error sampling: every cos code from 0 to 1.0 in steps of ``max(1, one // 4096)`` (1.0
+included) times every n code of the format, except the one point c = 0, n = 0, where Blinn's
+``0**0 = 1`` and Schlick's ``0 / 0 := 0`` are conventions, not approximations. The error is
+that of the output value against ``blinn(c, n)`` on the same quantized inputs, as a maximum
+and an RMS, in absolute terms and in output LSBs; ``max_impl_err_lsb`` is the error against
+the design's own real function (Lyon's lobe, Schlick's quotient, ``c**n``), which shows the
+precision of the fixed-point implementation apart from the approximation.
+
+Division check, from the netlist after Yosys ``proc; opt`` with the hierarchy kept: a design
+"has a division" if it holds a ``$div``, ``$mod``, ``$divfloor``, ``$modfloor`` or ``$pow``
+cell, or a :class:`~fxshade.hdl.baselines.PipelinedDivider` module (a module named
+``*.divider``). The Schlick unit's divider is built from trial subtractions, so it has no
+``$div`` cell: the check there is that exactly one divider module is present and that it
+holds one trial subtraction (``$sub`` cell) per quotient bit. The lobe units must have
+neither.
+"""
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from fxshade.model import blinn
+
+from .cliconfig import add_config_arguments, config_from_args
+from .designs import DESIGNS, build_design
+from .synth import SynthError, WASM_NOTE, default_device, netlist_cells, synthesize
+
+HELP = "compare the lobe unit with Lyon g=8/32, Schlick and exact pow: error, cost and Fmax"
+
+#: Yosys cells that are a division (or a power) in themselves.
+DIVISION_CELLS = ("$div", "$mod", "$divfloor", "$modfloor", "$pow")
+
+#: Columns of the table, in order.
+COLUMNS = ("design", "description", "device", "max_abs_err", "rms_err", "max_err_lsb",
+           "max_impl_err_lsb",
+           "luts", "carry", "logic", "ffs", "logic_plus_ffs", "dsps", "latency_cycles",
+           "fmax_mhz", "division_cells", "divider_modules", "divider_stages", "notes")
+
+
+def add_arguments(parser):
+    add_config_arguments(parser)
+    parser.add_argument("-o", "--output", metavar="DIR", required=True,
+                        help="folder for compare.{csv,json,md,png} and the tools' work folders")
+    parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"], default="ecp5",
+                        help="FPGA family (default ecp5)")
+    parser.add_argument("--device", help="device (default: the target's, LFE5U-25F on ecp5)")
+    parser.add_argument("--package", help="nextpnr package")
+    parser.add_argument("--speed", help="ECP5 speed grade (default 6)")
+    parser.add_argument("--fallback-device", default="85k", metavar="DEV",
+                        help="ecp5: place designs with more DSP blocks than the device has on "
+                             "this one instead (default 85k; 'none' to skip them)")
+    parser.add_argument("--dsp", choices=["generic", "ecp5"], default="generic",
+                        help="multiplier mapping of the Schlick and pow units (default "
+                             "generic: inferred); the lone multiplier is always inferred")
+    parser.add_argument("--designs", nargs="+", choices=DESIGNS, default=list(DESIGNS),
+                        metavar="NAME", help=f"a subset of {', '.join(DESIGNS)}")
+    parser.add_argument("--no-synth", action="store_true",
+                        help="errors and division checks only, no Yosys/nextpnr cost")
+    parser.add_argument("--freq", type=float, metavar="MHZ", help="nextpnr target frequency")
+
+
+def error_sampling(cos_fmt, n_fmt):
+    """The cos and n codes of the error measurement (see the module documentation)."""
+    one = cos_fmt.one
+    step = max(1, one // 4096)
+    cos = np.unique(np.append(np.arange(0, one + 1, step, dtype=np.int64), one))
+    n = n_fmt.codes()
+    return cos, n
+
+
+def error_metrics(design):
+    """Errors of the design's model against float Blinn, or None without a model."""
+    if design.evaluate is None:
+        return None
+    config = design.config
+    cos, n = error_sampling(config.cos, config.n)
+    got = design.output_format.to_float(design.evaluate(cos[None, :], n[:, None]))
+    c_value = config.cos.to_float(cos)[None, :]
+    n_value = config.n.to_float(n)[:, None]
+    lit = ~((c_value == 0) & (n_value == 0))
+    error = np.abs(got - blinn(c_value, n_value))[lit]
+    implementation = np.abs(got - design.reference(c_value, n_value))[lit]
+    lsb = design.output_format.lsb
+    return {"max_abs_err": float(error.max()), "rms_err": float(np.sqrt(np.mean(error ** 2))),
+            "max_err_lsb": float(error.max() / lsb),
+            "max_impl_err_lsb": float(implementation.max() / lsb), "samples": int(error.size)}
+
+
+def division_check(design, workdir, progress):
+    """Division cells and divider modules of the design's netlist (module documentation)."""
+    cells = netlist_cells(design.verilog, design.top, workdir, progress=progress)
+    division = sum(count for module in cells.values() for cell, count in module.items()
+                   if cell in DIVISION_CELLS)
+    dividers = [name for name in cells if name.split(".")[-1] == "divider"]
+    stages = sum(cells[name].get("$sub", 0) for name in dividers)
+    return {"division_cells": division, "divider_modules": len(dividers),
+            "divider_stages": stages}
+
+
+def division_verdict(row):
+    """Whether a row passes its division check: None for designs that have no claim."""
+    if row["design"] in ("lobe", "lyon8", "lyon32"):
+        return row["division_cells"] == 0 and row["divider_modules"] == 0
+    if row["design"] == "schlick":
+        return (row["division_cells"] == 0 and row["divider_modules"] == 1
+                and row["divider_stages"] == row["quotient_bits"])
+    return None
+
+
+def compute_ratios(rows):
+    """The three ratios of the performance targets, from rows of one run (None if missing)."""
+    by_name = {row["design"]: row for row in rows}
+
+    def ratio(top, bottom):
+        if top is None or bottom in (None, 0):
+            return None
+        return top / bottom
+    lobe = by_name.get("lobe", {})
+    lone = by_name.get("multiplier", {})
+    schlick = by_name.get("schlick", {})
+    power = by_name.get("pow", {})
+    return {
+        "lobe_fmax_over_lone_multiplier": {
+            "value": ratio(lobe.get("fmax_mhz"), lone.get("fmax_mhz")), "target": 2.0},
+        "schlick_logic_ffs_over_lobe": {
+            "value": ratio(schlick.get("logic_plus_ffs"), lobe.get("logic_plus_ffs")),
+            "target": 3.0},
+        "pow_dsps_over_lobe": {"value": ratio(power.get("dsps"), lobe.get("dsps")),
+                               "target": 2.0},
+        "lobe_dsps": {"value": lobe.get("dsps"), "target": 5, "at_most": True},
+    }
+
+
+def _format(value):
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return "; ".join(value)
+    return str(value)
+
+
+def write_outputs(rows, ratios, meta, output):
+    """Write compare.csv, compare.json, compare.md and compare.png to ``output``."""
+    output = Path(output)
+    output.mkdir(parents=True, exist_ok=True)
+    with open(output / "compare.csv", "w", newline="", encoding="utf-8") as file:
+        writer = csv.writer(file)
+        writer.writerow(COLUMNS)
+        for row in rows:
+            writer.writerow([_format(row.get(column)) for column in COLUMNS])
+    with open(output / "compare.json", "w", encoding="utf-8") as file:
+        json.dump({"meta": meta, "rows": rows, "ratios": ratios}, file, indent=2,
+                  sort_keys=True)
+        file.write("\n")
+    lines = [f"# fxshade compare: {meta['device']}", "",
+             f"Configuration: {meta['config_summary']}. Error against float Blinn "
+             f"over {meta['error_sampling']}.", "",
+             "| " + " | ".join(COLUMNS[:-1]) + " |",
+             "|" + "---|" * (len(COLUMNS) - 1)]
+    for row in rows:
+        lines.append("| " + " | ".join(_format(row.get(c)) for c in COLUMNS[:-1]) + " |")
+    lines += ["", "Ratios (targets of issue 6):", ""]
+    for name, info in ratios.items():
+        value = info["value"]
+        relation = "<=" if info.get("at_most") else ">="
+        verdict = "" if value is None else (
+            "met" if (value <= info["target"] if info.get("at_most")
+                      else value >= info["target"]) else "missed")
+        lines.append(f"- {name}: {_format(value)} (target {relation} {info['target']}) "
+                     f"{verdict}")
+    lines += ["", "Division checks: " + ", ".join(
+        f"{row['design']} {'pass' if row['division_ok'] else 'FAIL'}"
+        for row in rows if row.get("division_ok") is not None)]
+    notes = [f"- {row['design']}: {note}" for row in rows for note in row.get("notes", [])]
+    if notes:
+        lines += ["", "Notes:", ""] + notes
+    (output / "compare.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    _plot(rows, output / "compare.png", meta)
+
+
+def _plot(rows, path, meta):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = [row["design"] for row in rows]
+    panels = [("max |error| vs Blinn", "max_abs_err", True),
+              ("LUT sites + FFs", "logic_plus_ffs", False),
+              ("DSP blocks", "dsps", False), ("Fmax (MHz)", "fmax_mhz", False)]
+    figure, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.6))
+    for axis, (title, key, log) in zip(axes, panels):
+        values = [row.get(key) for row in rows]
+        heights = [0 if value is None else value for value in values]
+        bars = axis.bar(names, heights, color="tab:blue")
+        for bar, value in zip(bars, values):
+            if value is None:
+                bar.set_hatch("//")
+        if log and any(h > 0 for h in heights):
+            axis.set_yscale("log")
+        axis.set_title(title)
+        axis.tick_params(axis="x", rotation=45)
+    figure.suptitle(f"fxshade designs at matched formats, {meta['device']}")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def _progress(message):
+    print(f"fxshade compare: {message}", file=sys.stderr, flush=True)
+
+
+def run(args):
+    config = config_from_args(args)
+    if config.normalization.enabled:
+        raise ValueError("compare measures the lobe against Blinn's cos^n: use --norm none")
+    output = Path(args.output)
+    device = default_device(args.target, args.device, args.package, args.speed)
+    fallback = None
+    if args.target == "ecp5" and args.fallback_device != "none":
+        fallback = default_device("ecp5", args.fallback_device, None, device.speed)
+    _progress(f"{len(args.designs)} designs on {device.describe()}; {WASM_NOTE}")
+    rows = []
+    for name in args.designs:
+        if name == "pow" and config.n.frac_bits:
+            _progress("pow skipped: square and multiply needs an integer n")
+            continue
+        design = build_design(name, config, dsp="generic" if name == "multiplier" else args.dsp)
+        row = {"design": name, "description": design.description,
+               "latency_cycles": design.latency_cycles, "notes": []}
+        if hasattr(design.config, "quotient_bits"):
+            row["quotient_bits"] = design.config.quotient_bits
+        metrics = error_metrics(design)
+        if metrics:
+            row.update(metrics)
+        row.update(division_check(design, output / name / "netlist", _progress))
+        row["division_ok"] = division_verdict(row)
+        if not args.no_synth:
+            try:
+                result = synthesize(design.verilog, design.top, device, output / name,
+                                    latency_cycles=design.latency_cycles, freq_mhz=args.freq,
+                                    progress=_progress)
+                if result.fmax_mhz is None and fallback is not None and \
+                        result.dsps > (device.dsp_capacity or math.inf):
+                    row["notes"].append(f"{result.dsps} DSPs exceed {device.describe()}: "
+                                        f"placed on {fallback.describe()}")
+                    result = synthesize(design.verilog, design.top, fallback,
+                                        output / name / "fallback",
+                                        latency_cycles=design.latency_cycles,
+                                        freq_mhz=args.freq, progress=_progress)
+                row.update({key: getattr(result, key) for key in
+                            ("device", "luts", "carry", "logic", "ffs", "dsps", "fmax_mhz")})
+                row["logic_plus_ffs"] = result.logic + result.ffs
+                row["notes"] += result.notes
+            except SynthError as error:
+                row["notes"].append(f"synthesis failed: {error}")
+        rows.append(row)
+        _progress(f"{name}: done")
+    ratios = compute_ratios(rows)
+    cos, n = error_sampling(config.cos, config.n)
+    meta = {"device": device.describe(), "config": config.to_dict(),
+            "config_summary": f"cos {config.cos}, n {config.n}, out {config.out.fmt} "
+                              f"({config.out.rounding.value}), squarings "
+                              f"{config.squarings}, internal {config.squares[0].fmt}",
+            "error_sampling": f"{len(cos)} cos codes in [0, 1] x {len(n)} n codes",
+            "dsp_mapping": args.dsp}
+    write_outputs(rows, ratios, meta, output)
+    print((output / "compare.md").read_text(encoding="utf-8"))
+    failed = [row["design"] for row in rows if row.get("division_ok") is False]
+    if failed:
+        print(f"fxshade compare: division check failed for {', '.join(failed)}",
+              file=sys.stderr)
+        return 1
+    return 0

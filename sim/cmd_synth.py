@@ -1,0 +1,58 @@
+"""``fxshade synth``: synthesize a design for an FPGA and report its cost and Fmax."""
+
+import json
+import sys
+import tempfile
+
+from .cliconfig import add_config_arguments, config_from_args
+from .designs import DESIGNS, build_design
+from .synth import TARGETS, WASM_NOTE, default_device, synthesize
+
+HELP = "synthesize the lobe unit or a baseline with Yosys and nextpnr (YoWASP), out of context"
+
+
+def add_arguments(parser):
+    add_config_arguments(parser)
+    parser.add_argument("--target", choices=TARGETS, default="ecp5",
+                        help="FPGA family (default ecp5)")
+    parser.add_argument("--design", choices=DESIGNS, default="lobe",
+                        help="the lobe unit (default), Lyon g = 8 or 32, Schlick, exact pow, or "
+                             "a lone 18x18 multiplier; all at the configuration's formats")
+    parser.add_argument("--dsp", choices=["generic", "ecp5"], default="generic",
+                        help="multiplier mapping of the baselines and the lone multiplier: "
+                             "inferred (generic) or MULT18X18D with its registers (ecp5)")
+    parser.add_argument("--device", help="ecp5: 12k, 25k (default), 45k, 85k; ice40: up5k "
+                                         "(default), u4k, hx8k, ...; xilinx: xc7 (default), xcu")
+    parser.add_argument("--package", help="nextpnr package (default CABGA256 on ECP5, sg48 "
+                                          "on the UP5K)")
+    parser.add_argument("--speed", help="ECP5 speed grade 6 (default), 7 or 8")
+    parser.add_argument("--freq", type=float, metavar="MHZ",
+                        help="nextpnr target frequency (default 400 on ECP5, 100 on iCE40)")
+    parser.add_argument("--seed", type=int, default=1, help="nextpnr placement seed")
+    parser.add_argument("--no-pnr", action="store_true", help="run Yosys only")
+    parser.add_argument("--workdir", metavar="DIR",
+                        help="keep the tools' files and logs here (default: a temporary one)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def run(args):
+    config = config_from_args(args)
+    device = default_device(args.target, args.device, args.package, args.speed)
+    design = build_design(args.design, config, dsp=args.dsp)
+    print(f"fxshade synth: {design.description} on {device.describe()}; {WASM_NOTE}",
+          file=sys.stderr, flush=True)
+    with tempfile.TemporaryDirectory(prefix="fxshade-synth-") as scratch:
+        result = synthesize(design.verilog, design.top, device, args.workdir or scratch,
+                            latency_cycles=design.latency_cycles, freq_mhz=args.freq,
+                            place_and_route=not args.no_pnr, seed=args.seed)
+        if args.workdir is None:
+            result.workdir = None
+    if args.json:
+        data = result.to_dict()
+        data["design"] = args.design
+        data["description"] = design.description
+        print(json.dumps(data, indent=2, sort_keys=True))
+    else:
+        print(f"{design.description}")
+        print(result.summary())
+    return 0
