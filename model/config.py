@@ -49,11 +49,14 @@ class NormKind(enum.Enum):
     NONE = "none"
     SEED = "seed"      #: (n + 6) / 24.55, the seed paper's factor
     BLINN = "blinn"    #: (n + 8) / (8 pi), Blinn-Phong's usual factor
+    #: (n + 7) / 25.82: R <= 1 at every n in [1, 1000] and incidence, by the minimax fit of
+    #: :func:`fxshade.model.energy.fit_normalization` (integer A)
+    CORRECTED = "corrected"
     CUSTOM = "custom"  #: (n + A) / B with user-given A and B
 
 
 _PRESETS = {NormKind.NONE: (0.0, 1.0), NormKind.SEED: (6.0, 24.55),
-            NormKind.BLINN: (8.0, 8 * math.pi)}
+            NormKind.BLINN: (8.0, 8 * math.pi), NormKind.CORRECTED: (7.0, 25.82)}
 
 
 @dataclass(frozen=True)
@@ -66,8 +69,8 @@ class Normalization:
     Parameters
     ----------
     kind : NormKind or str
-        ``none``, ``seed``, ``blinn`` or ``custom``. For the presets, ``a`` and ``b`` are
-        filled in and must not be given otherwise.
+        ``none``, ``seed``, ``blinn``, ``corrected`` or ``custom``. For the presets, ``a`` and
+        ``b`` are filled in and must not be given otherwise.
     a : float
         A; must be a multiple of the LSB of the n format (checked by the configuration).
     b : float
