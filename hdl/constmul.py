@@ -38,7 +38,7 @@ def _balanced_sum(terms):
     return terms[0]
 
 
-def constant_multiply(m, value, constant, *, name):
+def constant_multiply(value, constant):
     """``value * constant`` for an unsigned ``value`` and a non-negative int ``constant``.
 
     Built from shifted copies of ``value`` added and subtracted by the canonical signed digits
@@ -46,11 +46,8 @@ def constant_multiply(m, value, constant, *, name):
 
     Parameters
     ----------
-    m : Module
-        Where the provably zero upper bits of the adder trees are named.
     value : Value
     constant : int
-    name : str
 
     Returns
     -------
@@ -69,4 +66,4 @@ def constant_multiply(m, value, constant, *, name):
         # The positive digits always outweigh the negative ones: the difference is the exact,
         # non-negative product, so narrowing it to the product width is exact.
         product = product - _balanced_sum(negative)
-    return narrow(m, product, width, name=name)
+    return narrow(product, width)

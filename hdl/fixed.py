@@ -16,38 +16,25 @@ def shape_of(fmt):
     return signed(fmt.word_bits) if fmt.signed else unsigned(fmt.word_bits)
 
 
-def _name_unused(m, bits, name, *, keep):
-    # Bits dropped on purpose: Verilator's lint takes a signal whose name contains "unused" as
-    # intentionally unused. Low bits dropped by a rounding are computed anyway (they carry into
-    # the kept ones): "keep" stops Yosys removing their name. Provably zero high bits need no
-    # name once Yosys's wreduce has removed them from the logic.
-    unused = Signal(len(bits), name=f"{name}_unused", attrs={"keep": 1} if keep else {})
-    m.d.comb += unused.eq(bits)
+def _name_unused(m, bits, name):
+    # Bits dropped on purpose by a rounding. They are read by an OR whose one-bit result goes
+    # nowhere but to a signal named "..._unused", which Verilator's lint takes as intentionally
+    # unused and "keep" saves from Yosys's clean-up; synthesis removes the OR. So no wire of the
+    # exported Verilog has bits that nothing reads.
+    unused = Signal(name=f"{name}_unused", attrs={"keep": 1})
+    m.d.comb += unused.eq(bits.any())
 
 
-def narrow(m, value, width, *, name):
+def narrow(value, width):
     """``value`` as an unsigned value of exactly ``width`` bits.
 
     The caller guarantees that the value is non-negative and below ``2**width`` (the
     configuration sizes every format to hold every value), so dropping the upper bits, which
-    are provably zero, is exact; a narrower value is zero-extended.
-
-    Parameters
-    ----------
-    m : Module
-        Where the dropped bits are named (``<name>_high_unused``).
-    value : Value
-    width : int
-    name : str
+    are provably zero, is exact; a narrower value is zero-extended. (Yosys's ``wreduce`` then
+    removes the dropped bits from the logic.)
     """
-    if len(value) > width:
-        # A signal, so that the value is computed once for both of its parts.
-        full = Signal(value.shape(), name=f"{name}_full")
-        m.d.comb += full.eq(value)
-        _name_unused(m, full[width:], f"{name}_high", keep=False)
-        return full[:width]
-    if len(value) == width:
-        return value.as_unsigned()
+    if len(value) >= width:
+        return value[:width]
     return Cat(value, C(0, width - len(value)))
 
 
@@ -78,13 +65,17 @@ def requantize(m, value, from_frac, fmt, rounding, *, name):
     result = Signal(unsigned(fmt.word_bits), name=name)
     shift = from_frac - fmt.frac_bits
     if shift <= 0:
-        m.d.comb += result.eq(narrow(m, value << -shift, fmt.word_bits, name=name))
+        m.d.comb += result.eq(narrow(value << -shift, fmt.word_bits))
         return result
+    # A signal, so that the value is computed once for both of its parts.
+    full = Signal(len(value), name=f"{name}_full")
+    m.d.comb += full.eq(value)
+    value = full
     if Rounding.parse(rounding) is Rounding.NEAREST:
         sum_ = value + (1 << (shift - 1))
         rounded = Signal(sum_.shape(), name=f"{name}_rounded")
         m.d.comb += rounded.eq(sum_)
         value = rounded
-    _name_unused(m, value[:shift], f"{name}_low", keep=True)
-    m.d.comb += result.eq(narrow(m, value[shift:], fmt.word_bits, name=name))
+    _name_unused(m, value[:shift], f"{name}_low")
+    m.d.comb += result.eq(narrow(value[shift:], fmt.word_bits))
     return result

@@ -4,7 +4,7 @@ The datapath is the one :class:`~fxshade.model.config.DatapathConfig` documents 
 :func:`fxshade.model.evaluate` specifies; every width is read from the configuration.
 """
 
-from amaranth.hdl import C, Module, Mux, Signal
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -13,7 +13,25 @@ from fxshade.model.config import DatapathConfig
 from .constmul import constant_multiply
 from .fixed import narrow, requantize, shape_of
 
-__all__ = ["LobeUnit"]
+__all__ = ["LobeUnit", "multiplications", "latency"]
+
+
+def multiplications(config):
+    """How many multiplications the datapath of ``config`` has (constant ones included)."""
+    return 1 + config.squarings + 2 * int(config.normalization.enabled)
+
+
+def latency(config):
+    """Clock edges from the acceptance of a sample to its output, without stalls.
+
+    One register column after the clamp and after every multiplication with
+    ``registers="every"``, or the output register alone with ``"single"``; plus
+    ``mul_input_regs + mul_output_regs`` columns around every multiplication.
+    """
+    pipeline = config.pipeline
+    count = multiplications(config)
+    columns = 1 + count if pipeline.registers == "every" else 1
+    return columns + (pipeline.mul_input_regs + pipeline.mul_output_regs) * count
 
 
 class LobeUnit(wiring.Component):
@@ -82,14 +100,11 @@ class LobeUnit(wiring.Component):
     @property
     def multiplications(self):
         """How many multiplications the datapath has (constant ones included)."""
-        return 1 + self._config.squarings + 2 * int(self._config.normalization.enabled)
+        return multiplications(self._config)
 
     @property
     def latency(self):
-        pipeline = self._config.pipeline
-        columns = 1 + self.multiplications if pipeline.registers == "every" else 1
-        return columns + (pipeline.mul_input_regs + pipeline.mul_output_regs) \
-            * self.multiplications
+        return latency(self._config)
 
     def elaborate(self, platform):
         m = Module()
@@ -145,12 +160,10 @@ class LobeUnit(wiring.Component):
 
         # c = clamp(cos, 0, 1); d = 1 - c, exact.
         one_c = config.cos.one
-        # Constants take the width of the value they meet: Verilator's lint wants equal widths.
-        clamped = Mux(in_cos > C(one_c, len(in_cos)).as_signed() if config.cos.signed
-                      else in_cos > C(one_c, len(in_cos)), C(one_c, len(in_cos)), in_cos)
+        clamped = Mux(in_cos > one_c, one_c, in_cos)
         if config.cos.signed:
-            clamped = Mux(in_cos[-1], C(0, len(in_cos)), clamped)
-        live["d"] = narrow(m, C(one_c, len(in_cos)) - clamped, config.d_format.word_bits, name="d")
+            clamped = Mux(in_cos[-1], 0, clamped)
+        live["d"] = narrow(one_c - clamped, config.d_format.word_bits)
         if every:
             live = register(live, "clamp")
 
@@ -160,19 +173,16 @@ class LobeUnit(wiring.Component):
             if n_const is None:
                 product = d * values["n"]
             else:
-                product = constant_multiply(m, d, n_const, name="d_times_n_const")
-            values["m"] = narrow(m, product, config.m_format.word_bits, name="m")
+                product = constant_multiply(d, n_const)
+            values["m"] = narrow(product, config.m_format.word_bits)
             return values
         live = multiply(live, "mul_n", multiply_n)
 
         # t = 1 - min(m, 1.0), reading m's code at t_full's fraction bits (that is m / g).
         m_code = live.pop("m")
         one_t = config.t_full_format.one
-        width = max(len(m_code), config.t_full_format.word_bits)
-        m_wide = narrow(m, m_code, width, name="m_wide")
-        one = C(one_t, width)
-        t_full = narrow(m, one - Mux(m_wide > one, one, m_wide), config.t_full_format.word_bits,
-                        name="t_full")
+        t_full = narrow(one_t - Mux(m_code > one_t, one_t, m_code),
+                        config.t_full_format.word_bits)
         live["s"] = requantize(m, t_full, config.t_full_format.frac_bits, config.t.fmt,
                                config.t.rounding, name="t")
         if not config.normalization.enabled:
@@ -180,8 +190,7 @@ class LobeUnit(wiring.Component):
         elif n_const is None:
             # n + A, exact, carried alongside the squarings to the normalization.
             n = live.pop("n")
-            live["factor"] = narrow(m, n + C(config.a_code, len(n)),
-                                    config.factor_format.word_bits, name="factor")
+            live["factor"] = narrow(n + config.a_code, config.factor_format.word_bits)
 
         # k squarings, each re-quantized.
         for index, stage in enumerate(config.squares):
@@ -190,9 +199,8 @@ class LobeUnit(wiring.Component):
 
             def square(values, index=index):
                 x = values.pop("s")
-                values["square_full"] = narrow(m, x * x,
-                                               config.square_product_format(index).word_bits,
-                                               name=f"square{index}_full")
+                values["square_full"] = narrow(x * x,
+                                               config.square_product_format(index).word_bits)
                 return values
             live = multiply(live, f"mul_square{index}", square)
             live["s"] = requantize(m, live.pop("square_full"),
@@ -211,17 +219,15 @@ class LobeUnit(wiring.Component):
                 if n_const is None:
                     values["y_factor"] = y * values.pop("factor")
                 else:
-                    values["y_factor"] = constant_multiply(m, y, n_const + config.a_code,
-                                                           name="y_times_factor")
+                    values["y_factor"] = constant_multiply(y, n_const + config.a_code)
                 return values
             live = multiply(live, "mul_factor", multiply_factor)
             if every:
                 live = register(live, "factor")
 
             def multiply_recip(values):
-                y_recip = constant_multiply(m, values.pop("y_factor"), norm.recip_code,
-                                            name="y_times_recip")
-                values["s"] = narrow(m, y_recip, config.y_full_format.word_bits, name="y_full")
+                y_recip = constant_multiply(values.pop("y_factor"), norm.recip_code)
+                values["s"] = narrow(y_recip, config.y_full_format.word_bits)
                 return values
             live = multiply(live, "mul_recip", multiply_recip)
             frac = config.y_full_format.frac_bits
