@@ -119,7 +119,14 @@ def _run_chunk(x, n, config, k, work):
 
 
 def default_threads():
-    """Threads :func:`evaluate` uses by default: the cores this process may run on."""
+    """Threads :func:`evaluate` uses by default: the environment variable ``FXSHADE_THREADS``
+    if set (worker processes of a parallel sweep set it to 1), else the cores this process
+    may run on."""
+    value = os.environ.get("FXSHADE_THREADS")
+    if value is not None:
+        if not value.isdigit() or int(value) < 1:
+            raise ValueError(f"FXSHADE_THREADS must be an integer >= 1, not {value!r}")
+        return int(value)
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux

@@ -1,0 +1,342 @@
+"""Accuracy-driven sizing: the cheapest datapath whose error stays within a target.
+
+The search space, for an output with ``F`` fraction bits: t keeps ``t_frac`` fraction bits
+(up to exact), the squarings keep ``f_1 >= f_2 >= ... >= f_k`` fraction bits (non-increasing,
+since an error made at squaring ``i`` is amplified by up to ``2**(k - i)``, less at each later
+stage) between ``F - 1`` and ``F + max_guard``; t, the squarings (all alike) and the output
+each round by any of the allowed modes.
+
+The search is exact over that space:
+
+1. Analytic error propagation gives each candidate a rigorous upper bound (for a, b in
+   [0, 1], ``|a**2 - b**2| <= 2 |a - b|``, so an error ``e`` at stage ``i`` is at most
+   ``2**(k - i) e`` at the end). The cheapest candidate whose upper bound meets the target is
+   certain to pass: every dearer candidate is pruned.
+2. The rest are visited in order of cost. A candidate is rejected without enumeration if it
+   already misses the target on a set of witness inputs (a measured lower bound); otherwise
+   :func:`~fxshade.model.error_bound` enumerates every input. The first candidate that meets
+   the target over every input is the answer; each failure adds its worst input to the
+   witnesses.
+
+The printed bound is thus a maximum measured over every input, not an estimate.
+"""
+
+import functools
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import DatapathConfig, Stage
+from .datapath import evaluate
+from .error import error_bound
+from .reference import seed_exact
+from .fixed import FixedFormat, Rounding
+
+__all__ = ["DSP_WIDTHS", "SizingGoal", "Candidate", "SizingResult", "candidates",
+           "analytic_bound", "multipliers", "cost", "design", "brute_force"]
+
+
+#: Unsigned operand widths of one DSP multiplier per target: ECP5 MULT18X18D and Xilinx
+#: DSP48E1 are signed (18x18, 25x18), so unsigned operands get one bit less; iCE40 SB_MAC16
+#: multiplies 16x16 unsigned.
+DSP_WIDTHS = {"ecp5": (17, 17), "ice40": (16, 16), "xilinx": (24, 17)}
+
+
+@dataclass(frozen=True)
+class SizingGoal:
+    """What the user asks for.
+
+    Parameters
+    ----------
+    out_frac : int
+        Fraction bits of the output (1.0 is representable); 1 to 40.
+    max_error_ulp : float
+        Every output must be strictly within this many output LSBs of the exact function;
+        1.0 means faithful.
+    roundings : tuple of str
+        Rounding modes the stages may use.
+    n_bits, n_frac, cos_frac, squarings, normalization
+        The fixed part of the datapath (``cos_frac`` defaults to ``out_frac``).
+    target : str or None
+        ``ecp5``, ``ice40`` or ``xilinx``: count DSP blocks first (see :data:`DSP_WIDTHS`).
+    max_guard : int
+        Squarings keep at most ``out_frac + max_guard`` fraction bits.
+    """
+    out_frac: int
+    max_error_ulp: float = 1.0
+    roundings: tuple = ("truncate", "nearest")
+    n_bits: int = 10
+    n_frac: int = 0
+    cos_frac: int = None
+    squarings: int = 4
+    normalization: str = "none"
+    target: str = None
+    max_guard: int = 10
+
+    def __post_init__(self):
+        if isinstance(self.out_frac, bool) or not isinstance(self.out_frac, int) \
+                or not 1 <= self.out_frac <= 40:
+            raise ValueError(f"out_frac must be an int in [1, 40], not {self.out_frac!r}")
+        if not isinstance(self.max_error_ulp, (int, float)) or not self.max_error_ulp > 0.5:
+            raise ValueError(f"max_error_ulp must be a number > 0.5 (the output rounding "
+                             f"alone costs up to 0.5 ulp), not {self.max_error_ulp!r}")
+        roundings = tuple(Rounding.parse(r, "roundings").value for r in self.roundings)
+        if not roundings:
+            raise ValueError("roundings must name at least one rounding mode")
+        object.__setattr__(self, "roundings", tuple(sorted(set(roundings))))
+        if self.cos_frac is None:
+            object.__setattr__(self, "cos_frac", self.out_frac)
+        if self.target is not None and self.target not in DSP_WIDTHS:
+            raise ValueError(f"target must be one of {', '.join(DSP_WIDTHS)} or None, "
+                             f"not {self.target!r}")
+        if isinstance(self.max_guard, bool) or not isinstance(self.max_guard, int) \
+                or not 0 <= self.max_guard <= 24:
+            raise ValueError(f"max_guard must be an int in [0, 24], not {self.max_guard!r}")
+        # Validates n_bits, cos_frac, squarings and the normalization.
+        self.base_config()
+
+    def base_config(self):
+        """The datapath with t exact and every squaring at ``out_frac + max_guard`` bits."""
+        return _base_config(self)
+
+
+@functools.lru_cache(maxsize=64)
+def _base_config(goal):
+    return DatapathConfig.from_widths(
+        cos_frac=goal.cos_frac, n_bits=goal.n_bits, n_frac=goal.n_frac,
+        internal_frac=goal.out_frac + goal.max_guard, out_frac=goal.out_frac,
+        squarings=goal.squarings, normalization=goal.normalization)
+
+
+@dataclass(frozen=True, order=True)
+class Candidate:
+    """One point of the search space; ordered by cost, then by the widths and roundings."""
+    cost: tuple
+    t_frac: int
+    square_fracs: tuple
+    t_rounding: str
+    square_rounding: str
+    out_rounding: str
+    #: The configuration of this point, built once.
+    datapath: DatapathConfig = field(default=None, compare=False, repr=False)
+
+    def config(self, goal):
+        if self.datapath is not None:
+            return self.datapath
+        base = goal.base_config()
+        return base.replace(
+            t=Stage(FixedFormat(False, self.t_frac + 1, self.t_frac), self.t_rounding),
+            squares=tuple(Stage(FixedFormat(False, f + 1, f), self.square_rounding)
+                          for f in self.square_fracs),
+            out=Stage(base.out.fmt, self.out_rounding))
+
+
+def _rounding_error(rounding, from_frac, to_frac):
+    """Largest error of one re-quantization, as a real number."""
+    if to_frac >= from_frac:
+        return 0.0
+    return 2.0 ** -to_frac if rounding == "truncate" else 2.0 ** -(to_frac + 1)
+
+
+def analytic_bound(config):
+    """A rigorous upper bound of the error against the exact function, in output LSBs."""
+    error = _rounding_error(config.t.rounding.value, config.t_full_format.frac_bits,
+                            config.t.fmt.frac_bits)
+    frac = config.t.fmt.frac_bits
+    for stage in config.squares:
+        error = 2 * error + _rounding_error(stage.rounding.value, 2 * frac,
+                                            stage.fmt.frac_bits)
+        frac = stage.fmt.frac_bits
+    norm = config.normalization
+    if norm.enabled:
+        factor_max = (config.n_max_code + config.a_code) * config.n.lsb
+        recip = norm.recip_code * 2.0 ** -norm.recip_frac_bits
+        error = error * factor_max * recip + factor_max * abs(recip - 1 / norm.b)
+        frac = config.y_full_format.frac_bits
+    error += _rounding_error(config.out.rounding.value, frac, config.out.fmt.frac_bits)
+    return error * 2.0 ** config.out.fmt.frac_bits
+
+
+def multipliers(config):
+    """The operand widths ``(a, b)`` of every multiplier with two run-time operands."""
+    widths = [(config.d_format.word_bits, config.n.word_bits)] if config.n_const is None else []
+    for i in range(config.squarings):
+        width = config.square_input_format(i).word_bits
+        widths.append((width, width))
+    if config.normalization.enabled:
+        widths.append((config.squares[-1].fmt.word_bits, config.factor_format.word_bits))
+    return widths
+
+
+def _dsp_blocks(a, b, target):
+    da, db = DSP_WIDTHS[target]
+    return min(math.ceil(a / da) * math.ceil(b / db), math.ceil(a / db) * math.ceil(b / da))
+
+
+def cost(config, target=None):
+    """The cost of a configuration, as a tuple compared lexicographically.
+
+    Without a target: multiplier input bits, then bits of every re-quantized stage, then
+    the number of round-to-nearest adders. With a target, DSP blocks come first.
+    """
+    widths = multipliers(config)
+    bits = sum(a + b for a, b in widths)
+    stage_bits = config.t.fmt.word_bits + sum(s.fmt.word_bits for s in config.squares)
+    adders = sum(s.rounding is Rounding.NEAREST
+                 for s in (config.t,) + config.squares + (config.out,))
+    if target is None:
+        return (bits, stage_bits, adders)
+    return (sum(_dsp_blocks(a, b, target) for a, b in widths), bits, stage_bits, adders)
+
+
+def candidates(goal):
+    """Every candidate of the search space, as :class:`Candidate` (unsorted)."""
+    base = goal.base_config()
+    t_exact = base.t_full_format.frac_bits
+    low = max(1, goal.out_frac - 1)
+    high = goal.out_frac + goal.max_guard
+    result = []
+    for t_frac in range(low, t_exact + 1):
+        t_roundings = goal.roundings if t_frac < t_exact else goal.roundings[:1]
+        for fracs in itertools.combinations_with_replacement(range(high, low - 1, -1),
+                                                             goal.squarings):
+            out_roundings = goal.roundings if goal.out_frac < fracs[-1] or \
+                base.normalization.enabled else goal.roundings[:1]
+            for t_rounding, square_rounding, out_rounding in itertools.product(
+                    t_roundings, goal.roundings, out_roundings):
+                candidate = Candidate((), t_frac, fracs, t_rounding, square_rounding,
+                                      out_rounding)
+                config = candidate.config(goal)
+                result.append(Candidate(cost(config, goal.target), t_frac, fracs,
+                                        t_rounding, square_rounding, out_rounding, config))
+    return result
+
+
+@dataclass(frozen=True)
+class SizingResult:
+    """The answer of :func:`design`."""
+    goal: SizingGoal
+    config: DatapathConfig
+    bound: object  #: the :class:`~fxshade.model.error.ErrorBound` measured over every input
+    analytic_ulp: float
+    cost: tuple
+    searched: int  #: candidates in the space
+    pruned_by_bound: int  #: dearer than the cheapest analytically certain candidate
+    rejected_by_witness: int
+    enumerated: int  #: candidates whose every input was evaluated
+
+    def to_dict(self):
+        config = self.config
+        return {
+            "out_frac": self.goal.out_frac,
+            "max_error_ulp": self.goal.max_error_ulp,
+            "target": self.goal.target,
+            "proven_max_error_ulp": self.bound.max_ulp,
+            "exhaustive": self.bound.exhaustive,
+            "analytic_bound_ulp": self.analytic_ulp,
+            "t_frac": config.t.fmt.frac_bits,
+            "square_fracs": [s.fmt.frac_bits for s in config.squares],
+            "roundings": {"t": config.t.rounding.value,
+                          "squares": config.squares[0].rounding.value,
+                          "out": config.out.rounding.value},
+            "multipliers": [f"{a}x{b}" for a, b in multipliers(config)],
+            "cost": list(self.cost),
+            "searched": self.searched, "pruned_by_bound": self.pruned_by_bound,
+            "rejected_by_witness": self.rejected_by_witness, "enumerated": self.enumerated,
+        }
+
+
+def _meets(goal, max_ulp):
+    return max_ulp < goal.max_error_ulp
+
+
+class _Witnesses:
+    """Inputs on which candidates are tried before any enumeration, with their exact values.
+
+    The exact value does not depend on the internal widths, so it is computed once per input.
+    A small set is tried first, since most candidates that fail do so on a few inputs; the
+    worst input of every enumerated failure joins it.
+    """
+
+    def __init__(self, config, seed=0, count=1 << 14, first=256):
+        rng = np.random.default_rng(seed)
+        n = rng.integers(0, config.n.max_code, count, endpoint=True)
+        n_value = np.maximum(config.n.to_float(n), config.n.lsb)
+        # Near c = 1 for every n, where the lobe is lit and errors are largest.
+        d_max = np.minimum(config.cos.one, config.exponent * config.cos.one / n_value)
+        cos = config.cos.one - (rng.random(count) * d_max).astype(np.int64)
+        self.sets = [[cos[:first], n[:first]], [cos[first:], n[first:]]]
+        self.exact = [seed_exact(c, k, config) for c, k in self.sets]
+
+    def add(self, cos_code, n_code, config):
+        small = self.sets[0]
+        small[0] = np.append(small[0], cos_code)
+        small[1] = np.append(small[1], n_code)
+        self.exact[0] = seed_exact(small[0], small[1], config)
+
+    def max_ulp(self, config):
+        """The largest error over the witnesses, stopping at the first set that fails."""
+        worst = 0.0
+        for (cos, n), exact in zip(self.sets, self.exact):
+            y = config.out.fmt.to_float(evaluate(cos, n, config, threads=1))
+            worst = max(worst, float(np.abs(y - exact).max()) * 2.0 ** config.out.fmt.frac_bits)
+            yield worst
+
+
+def design(goal):
+    """The cheapest configuration of the search space that meets ``goal``, proven.
+
+    Returns
+    -------
+    SizingResult
+
+    Raises
+    ------
+    ValueError
+        If no candidate of the space meets the goal (raise ``max_guard`` or the target).
+    """
+    space = sorted(candidates(goal))
+    certain = next((c for c in space
+                    if analytic_bound(c.config(goal)) < goal.max_error_ulp), None)
+    visit = space if certain is None else [c for c in space if c <= certain]
+    witnesses = _Witnesses(goal.base_config())
+    rejected = enumerated = 0
+    for candidate in visit:
+        config = candidate.config(goal)
+        if not all(_meets(goal, worst) for worst in witnesses.max_ulp(config)):
+            rejected += 1
+            continue
+        bound = error_bound(config)
+        enumerated += 1
+        if not bound.exhaustive:
+            raise ValueError(f"out_frac={goal.out_frac} with cos_frac={goal.cos_frac} and "
+                             f"n_bits={goal.n_bits} has too many inputs to enumerate; "
+                             f"lower cos_frac or n_bits")
+        if _meets(goal, bound.max_ulp):
+            return SizingResult(goal=goal, config=config, bound=bound,
+                                analytic_ulp=analytic_bound(config), cost=candidate.cost,
+                                searched=len(space), pruned_by_bound=len(space) - len(visit),
+                                rejected_by_witness=rejected, enumerated=enumerated)
+        witnesses.add(bound.worst_cos_code, bound.worst_n_code, config)
+    raise ValueError(f"no configuration with at most {goal.max_guard} guard bits meets "
+                     f"max_error_ulp < {goal.max_error_ulp} at out_frac={goal.out_frac}; "
+                     f"raise max_guard")
+
+
+def brute_force(goal):
+    """The cheapest candidate meeting ``goal``, found by enumerating every input of every
+    candidate of the space: the reference :func:`design` must agree with (small widths only).
+
+    Returns ``(candidate, config, bound)`` or None.
+    """
+    passing = []
+    for candidate in candidates(goal):
+        config = candidate.config(goal)
+        bound = error_bound(config)
+        if not bound.exhaustive:
+            raise ValueError("brute_force needs an input space small enough to enumerate")
+        if _meets(goal, bound.max_ulp):
+            passing.append((candidate, config, bound))
+    return min(passing, key=lambda item: item[0], default=None)

@@ -1,0 +1,104 @@
+"""``fxshade design``: the cheapest datapath that meets an error target, proven."""
+
+import json
+
+from fxshade.model.sizing import SizingGoal, design
+from .parallel import map_points
+
+HELP = ("search the internal widths and rounding for the cheapest configuration within an "
+        "error target, proven over every input")
+
+
+def add_arguments(parser):
+    parser.add_argument("--out-frac", type=int, metavar="F",
+                        help="fraction bits of the output (required unless --table)")
+    parser.add_argument("--max-error-ulp", type=float, default=1.0, metavar="E",
+                        help="every output strictly within E ulp of the exact function "
+                             "(default 1: faithful)")
+    parser.add_argument("--rounding", choices=["truncate", "nearest", "both"], default="both",
+                        help="rounding modes the stages may use (default both)")
+    parser.add_argument("--n-bits", type=int, default=10, metavar="B")
+    parser.add_argument("--n-frac", type=int, default=0, metavar="F")
+    parser.add_argument("--cos-frac", type=int, metavar="C",
+                        help="fraction bits of cos (default: as --out-frac)")
+    parser.add_argument("--squarings", type=int, default=4, metavar="K")
+    parser.add_argument("--norm", default="none",
+                        choices=["none", "seed", "blinn", "corrected"],
+                        help="normalization (n + A)/B (default none)")
+    parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"],
+                        help="count DSP blocks first (18x18, 16x16 or 25x18 multipliers)")
+    parser.add_argument("--max-guard", type=int, default=10, metavar="G",
+                        help="squarings keep at most F + G fraction bits (default 10)")
+    parser.add_argument("--table", action="store_true",
+                        help="print the cheapest configuration for every output width from "
+                             "--from to --to")
+    parser.add_argument("--from", dest="first", type=int, default=8, metavar="F")
+    parser.add_argument("--to", dest="last", type=int, default=24, metavar="F")
+    parser.add_argument("--jobs", type=int, metavar="N",
+                        help="worker processes for --table (default: the machine's cores)")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument("-o", "--output", metavar="CONFIG.json",
+                        help="write the configuration (not with --table)")
+
+
+def _goal(args, out_frac):
+    roundings = ("truncate", "nearest") if args.rounding == "both" else (args.rounding,)
+    return SizingGoal(out_frac=out_frac, max_error_ulp=args.max_error_ulp,
+                      roundings=roundings, n_bits=args.n_bits, n_frac=args.n_frac,
+                      cos_frac=args.cos_frac, squarings=args.squarings,
+                      normalization=args.norm, target=args.target, max_guard=args.max_guard)
+
+
+def _row(goal):
+    return design(goal).to_dict()
+
+
+def _print_table(rows):
+    header = ("out_frac", "proven ulp", "t", "squarings", "rounding t/sq/out", "multipliers",
+              "cost")
+    lines = [header]
+    for row in rows:
+        roundings = row["roundings"]
+        lines.append((str(row["out_frac"]), f"{row['proven_max_error_ulp']:.4f}",
+                      str(row["t_frac"]), ",".join(map(str, row["square_fracs"])),
+                      "/".join(roundings[k][0] for k in ("t", "squares", "out")),
+                      " ".join(row["multipliers"]), ",".join(map(str, row["cost"]))))
+    widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
+    for line in lines:
+        print("  ".join(cell.ljust(width) for cell, width in zip(line, widths)).rstrip())
+
+
+def run(args):
+    if args.table:
+        if args.output:
+            raise ValueError("-o writes one configuration; it does not go with --table")
+        if not 1 <= args.first <= args.last <= 40:
+            raise ValueError(f"--from and --to must satisfy 1 <= from <= to <= 40, "
+                             f"not {args.first} and {args.last}")
+        goals = [_goal(args, f) for f in range(args.first, args.last + 1)]
+        rows = map_points(_row, goals, args.jobs)
+        if args.json:
+            print(json.dumps(rows, indent=2, sort_keys=True))
+        else:
+            _print_table(rows)
+        return 0
+    if args.out_frac is None:
+        raise ValueError("--out-frac is required unless --table")
+    result = design(_goal(args, args.out_frac))
+    if args.output:
+        result.config.save(args.output)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2, sort_keys=True))
+    else:
+        row = result.to_dict()
+        print(f"proven max error {row['proven_max_error_ulp']:.6f} ulp over every input "
+              f"({result.bound.inputs} inputs; analytic bound {row['analytic_bound_ulp']:.3f})")
+        print(f"t frac {row['t_frac']}, squarings frac {row['square_fracs']}, "
+              f"rounding {row['roundings']}")
+        print(f"multipliers {' '.join(row['multipliers'])}, cost {row['cost']}")
+        print(f"searched {row['searched']} candidates: {row['pruned_by_bound']} pruned by the "
+              f"analytic bound, {row['rejected_by_witness']} rejected on witness inputs, "
+              f"{row['enumerated']} enumerated")
+        if args.output:
+            print(f"wrote {args.output}")
+    return 0

@@ -1,0 +1,113 @@
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from fxshade.model import DatapathConfig, error_ulp
+from fxshade.model.sizing import (SizingGoal, analytic_bound, brute_force, candidates, cost,
+                                  design, multipliers)
+from fxshade.sim.cli import main
+from fxshade.sim.parallel import map_points
+
+SMALL = dict(n_bits=4, max_guard=3)
+
+
+def every_input_max_ulp(config):
+    cos, n = np.meshgrid(config.cos.codes(), config.n.codes(), indexing="ij")
+    return float(error_ulp(cos, n, config).max())
+
+
+@pytest.mark.parametrize("goal", [
+    SizingGoal(out_frac=5, **SMALL),
+    SizingGoal(out_frac=5, max_error_ulp=2.0, target="ice40", **SMALL),
+    SizingGoal(out_frac=4, roundings=("truncate",), max_error_ulp=1.5, squarings=3, **SMALL),
+], ids=["faithful", "2ulp-ice40", "truncate-g8"])
+def test_search_equals_brute_force(goal):
+    result = design(goal)
+    best = brute_force(goal)
+    assert best is not None
+    candidate, config, bound = best
+    assert result.cost == candidate.cost and result.config == config
+    assert result.bound.max_ulp == bound.max_ulp < goal.max_error_ulp
+    # The emitted configuration meets its bound over every input, enumerated literally.
+    assert every_input_max_ulp(result.config) == result.bound.max_ulp
+    assert result.pruned_by_bound + result.rejected_by_witness + result.enumerated <= \
+        result.searched
+
+
+def test_emitted_configurations_meet_their_bound():
+    for goal in [SizingGoal(out_frac=7, n_bits=6, max_guard=5),
+                 SizingGoal(out_frac=6, n_bits=5, normalization="seed", max_guard=6)]:
+        result = design(goal)
+        assert result.bound.exhaustive
+        assert every_input_max_ulp(result.config) == result.bound.max_ulp < 1.0
+        assert analytic_bound(result.config) >= result.bound.max_ulp
+
+
+@settings(max_examples=40)
+@given(st.integers(3, 9), st.integers(3, 7), st.integers(1, 5), st.integers(0, 6),
+       st.sampled_from(["nearest", "truncate"]), st.sampled_from(["none", "seed"]))
+def test_analytic_bound_is_an_upper_bound(cos_frac, n_bits, squarings, guard, rounding,
+                                          normalization):
+    config = DatapathConfig.from_widths(cos_frac=cos_frac, n_bits=n_bits, squarings=squarings,
+                                        internal_frac=cos_frac + guard, rounding=rounding,
+                                        out_frac=cos_frac, t_frac=cos_frac + guard // 2,
+                                        normalization=normalization, recip_frac_bits=12)
+    assert every_input_max_ulp(config) <= analytic_bound(config)
+
+
+def test_cost_counts_multiplier_inputs_and_dsps():
+    config = DatapathConfig()
+    assert multipliers(config) == [(17, 10), (21, 21), (23, 23), (23, 23), (23, 23)]
+    assert cost(config)[0] == 27 + 42 + 3 * 46
+    # 23x23 takes four 17x17 blocks on ECP5; 17x10 and 21x21 one and four.
+    assert cost(config, "ecp5")[0] == 1 + 4 + 3 * 4
+    assert cost(config, "xilinx")[0] == 1 + 2 + 3 * 2
+
+
+def test_space_is_ordered_and_non_increasing():
+    space = candidates(SizingGoal(out_frac=5, **SMALL))
+    assert all(list(c.square_fracs) == sorted(c.square_fracs, reverse=True) for c in space)
+    assert len({(c.t_frac, c.square_fracs, c.t_rounding, c.square_rounding, c.out_rounding)
+                for c in space}) == len(space)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"out_frac": 0}, "out_frac must be an int in \\[1, 40\\]"),
+    ({"out_frac": 8, "max_error_ulp": 0.5}, "max_error_ulp must be a number > 0.5"),
+    ({"out_frac": 8, "roundings": ("up",)}, "roundings must be one of"),
+    ({"out_frac": 8, "target": "gowin"}, "target must be one of ecp5, ice40, xilinx"),
+    ({"out_frac": 8, "max_guard": 30}, "max_guard must be an int in \\[0, 24\\]"),
+    ({"out_frac": 8, "squarings": 9}, "squarings must lie in \\[1, 6\\]"),
+])
+def test_bad_goals(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        SizingGoal(**kwargs)
+
+
+def test_unreachable_goal():
+    with pytest.raises(ValueError, match="raise max_guard"):
+        design(SizingGoal(out_frac=6, n_bits=5, max_guard=0, roundings=("truncate",)))
+
+
+def test_cli_writes_a_usable_config(tmp_path, capsys):
+    path = tmp_path / "c.json"
+    assert main(["design", "--out-frac", "6", "--n-bits", "5", "--max-guard", "4",
+                 "-o", str(path)]) == 0
+    assert "proven max error" in capsys.readouterr().out
+    config = DatapathConfig.load(path)
+    assert config.out.fmt.frac_bits == 6 and config.n.word_bits == 5
+    assert main(["error", "--json", "--config", str(path)]) == 0
+    assert json.loads(capsys.readouterr().out)["max_ulp"] < 1.0
+
+
+def test_table_does_not_depend_on_jobs(capsys):
+    goals = [SizingGoal(out_frac=f, **SMALL) for f in (4, 5)]
+
+    from fxshade.sim.cmd_design import _row
+    assert map_points(_row, goals, jobs=1) == map_points(_row, goals, jobs=2)
+    assert main(["design", "--table", "--from", "4", "--to", "5", "--n-bits", "4",
+                 "--max-guard", "3", "--jobs", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("out_frac") and len(lines) == 3
