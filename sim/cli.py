@@ -22,6 +22,9 @@ COMMANDS = {
     "cosim": "fxshade.sim.cmd_cosim",
     "synth": "fxshade.sim.cmd_synth",
     "compare": "fxshade.sim.cmd_compare",
+    "energy": "fxshade.sim.cmd_energy",
+    "report": "fxshade.sim.cmd_report",
+    "design": "fxshade.sim.cmd_design",
 }
 
 
