@@ -37,6 +37,9 @@ def add_arguments(parser):
                              "$XDG_CACHE_HOME/fxshade or ~/.cache/fxshade)")
     parser.add_argument("--max-report", type=int, default=10, metavar="K",
                         help="mismatches to list (default 10)")
+    parser.add_argument("--model-config", metavar="FILE",
+                        help="compare with the model of this JSON configuration instead (same "
+                             "input formats); shows that differences are caught")
     add_config_arguments(parser)
 
 
@@ -54,8 +57,12 @@ def run(args):
     build = build_config(config, name=args.name, cache_dir=args.cache_dir)
     print(f"build: {'cached' if build.cached else 'compiled'} in {build.seconds:.2f} s "
           f"({build.executable.parent})", flush=True)
+    model_config = None
+    if args.model_config:
+        from fxshade.model import DatapathConfig
+        model_config = DatapathConfig.load(args.model_config)
     options = dict(backpressure=args.backpressure, gaps=args.gaps, build=build,
-                   max_report=args.max_report)
+                   max_report=args.max_report, model_config=model_config)
     if args.exhaustive:
         report = cosim_exhaustive(config, seed=args.seed, **options)
     else:

@@ -36,8 +36,9 @@ from fxshade.model import DatapathConfig, evaluate
 from fxshade.model.datapath import default_threads
 
 __all__ = ["VerilatorError", "Build", "Mismatch", "CosimReport", "verilator_root",
-           "verilator_version", "cache_root", "build", "build_config", "n_code_spread",
-           "cosim_exhaustive", "cosim_vectors", "cosim_random", "simulate"]
+           "verilator_environ", "verilator_version", "cache_root", "build_key", "build",
+           "build_config", "n_code_spread", "random_vectors", "cosim_exhaustive",
+           "cosim_vectors", "cosim_random", "simulate"]
 
 
 #: Roles of the sidecar's ports that the harness drives or reads; ``in_n`` is optional.
@@ -254,6 +255,21 @@ def _publish(tmp, final):
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _toolchain():
+    return {"verilator": verilator_version(), "cxx": _compiler_version(),
+            "flags": VERILATOR_FLAGS, "make": MAKE_FLAGS}
+
+
+def build_key(verilog_text, sidecar):
+    """The cache key of a build: a hash of the Verilog text, the top's name and ports (the
+    latency is a run-time option of the harness), the harness source and the toolchain."""
+    interface = {key: sidecar[key] for key in ("top", "ports")}
+    material = json.dumps({"verilog": verilog_text, "interface": interface,
+                           "harness": _HARNESS.read_text(encoding="utf-8"),
+                           "toolchain": _toolchain()}, sort_keys=True)
+    return hashlib.sha256(material.encode()).hexdigest()[:24]
+
+
 def build(verilog_text, sidecar, *, cache_dir=None):
     """Compile ``verilog_text`` with the co-simulation harness, or find it in the cache.
 
@@ -282,18 +298,13 @@ def build(verilog_text, sidecar, *, cache_dir=None):
     start = time.perf_counter()
     root = cache_root(cache_dir) / "verilator"
     root.mkdir(parents=True, exist_ok=True)
-    harness = _HARNESS.read_text(encoding="utf-8")
-    interface = {key: sidecar[key] for key in ("top", "latency_cycles", "ports")}
-    toolchain = {"verilator": verilator_version(), "cxx": _compiler_version(),
-                 "flags": VERILATOR_FLAGS, "make": MAKE_FLAGS}
-    material = json.dumps({"verilog": verilog_text, "interface": interface, "harness": harness,
-                           "toolchain": toolchain}, sort_keys=True)
-    key = hashlib.sha256(material.encode()).hexdigest()[:24]
+    key = build_key(verilog_text, sidecar)
     final = root / key
     executable = final / "cosim"
     if executable.is_file():
         return Build(executable, sidecar, key, True, time.perf_counter() - start)
 
+    toolchain = _toolchain()
     runtime_key = hashlib.sha256(json.dumps(toolchain, sort_keys=True).encode()).hexdigest()[:16]
     runtime = root / f"runtime-{runtime_key}"
     env = verilator_environ()

@@ -1,0 +1,212 @@
+"""The emitted Verilog, compiled by Verilator, against the bit-accurate model.
+
+Builds go to the session's cache (``$FXSHADE_CACHE_DIR``, else the user cache), so that a
+second run of the suite compiles nothing; the cache test uses a fresh folder of its own.
+"""
+
+import dataclasses
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from fxshade.hdl.export import verilog
+from fxshade.model import DatapathConfig, Pipeline, evaluate
+from fxshade.sim import verilator as V
+from fxshade.sim.cli import main
+
+pytestmark = pytest.mark.skipif(shutil.which("make") is None or shutil.which("c++") is None,
+                                reason="Verilator builds need make and a C++ compiler")
+
+
+CONFIGS = {
+    "default": DatapathConfig(),
+    "truncate": DatapathConfig.from_widths(rounding="truncate"),
+    "norm-seed": DatapathConfig.from_widths(normalization="seed"),
+    "norm-blinn": DatapathConfig.from_widths(normalization="blinn", recip_frac_bits=24),
+    "n-const": DatapathConfig.from_widths(n_const=100),
+    "squarings-3": DatapathConfig.from_widths(squarings=3, internal_frac=20),
+    "squarings-5": DatapathConfig.from_widths(squarings=5, out_frac=14),
+    "narrow-frac-n": DatapathConfig.from_widths(cos_frac=12, n_bits=8, n_frac=3,
+                                                internal_frac=14, out_frac=10,
+                                                out_rounding="truncate"),
+    "single-stage": DatapathConfig.from_widths(pipeline=Pipeline(registers="single")),
+    "mul-regs": DatapathConfig.from_widths(pipeline=Pipeline(mul_input_regs=1,
+                                                             mul_output_regs=2)),
+}
+
+
+@pytest.fixture(scope="session")
+def builds():
+    """Builds by configuration name, made on first use."""
+    made = {}
+
+    def get(name):
+        if name not in made:
+            made[name] = V.build_config(CONFIGS[name])
+        return made[name]
+    return get
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_reduced_exhaustive(builds, name):
+    """Every cos code (outside [-1, 1] included) times a spread of n codes, bit for bit."""
+    config = CONFIGS[name]
+    report = V.cosim_exhaustive(config, n_codes=V.n_code_spread(config), build=builds(name))
+    assert report.protocol_error is None
+    assert report.mismatches == 0, report.summary()
+    rows = 1 if config.n_const is not None else len(V.n_code_spread(config))
+    assert report.vectors == report.expected_vectors == (config.cos.max_code
+                                                         - config.cos.min_code + 1) * rows
+    latency = report.build.sidecar["latency_cycles"]
+    assert report.latency_min == report.latency_max == latency
+    assert report.cycles == report.vectors + latency
+
+
+def test_backpressure_and_gaps(builds):
+    config = CONFIGS["default"]
+    report = V.cosim_exhaustive(config, n_codes=[0, 1, 37, 1023], build=builds("default"),
+                                backpressure=0.4, gaps=0.3, seed=7)
+    assert report.ok, report.summary()
+    assert report.latency_max > report.latency_min == report.build.sidecar["latency_cycles"]
+    # Stalls and gaps cost cycles: without them the run would take vectors + latency.
+    assert report.cycles > 1.5 * report.vectors
+
+
+def test_random_vectors_with_backpressure(builds):
+    for name in ("norm-seed", "n-const"):
+        report = V.cosim_random(CONFIGS[name], 100_000, seed=3, backpressure=0.25, gaps=0.1,
+                                build=builds(name))
+        assert report.ok, report.summary()
+
+
+def test_mismatches_are_reported(builds):
+    """Compared with another model (truncating instead of rounding), the outputs differ:
+    the report counts them and lists the first, each with its inputs, as both models say."""
+    config, other = CONFIGS["default"], CONFIGS["truncate"]
+    n_codes = np.array([3, 500])
+    report = V.cosim_exhaustive(config, n_codes=n_codes, build=builds("default"),
+                                model_config=other, max_report=5)
+    cos = config.cos.codes()
+    differ = sum(int((evaluate(cos, n, config) != evaluate(cos, n, other)).sum())
+                 for n in n_codes)
+    assert differ > 0
+    assert report.mismatches == differ
+    assert not report.ok
+    assert len(report.first_mismatches) == 5
+    for mismatch in report.first_mismatches:
+        assert mismatch.expected == evaluate(mismatch.cos_code, mismatch.n_code, other)
+        assert mismatch.got == evaluate(mismatch.cos_code, mismatch.n_code, config)
+        assert str(mismatch).startswith(f"cos code {mismatch.cos_code}, n code ")
+    assert "mismatch: cos code" in report.summary()
+
+
+def test_wrong_latency_is_a_protocol_error(builds):
+    build = builds("default")
+    latency = build.sidecar["latency_cycles"]
+    wrong = dataclasses.replace(build, sidecar={**build.sidecar, "latency_cycles": latency + 1})
+    report = V.cosim_vectors(CONFIGS["default"], np.arange(100), np.full(100, 5), build=wrong)
+    assert not report.ok
+    assert f"came out after {latency} cycles; the declared latency is {latency + 1}" \
+        in report.protocol_error
+
+
+def test_simulate_returns_outputs(builds):
+    config = CONFIGS["squarings-3"]
+    cos, n = V.random_vectors(config, 5000, seed=11)
+    outputs, report = V.simulate(builds("squarings-3"), cos, n, backpressure=0.3, seed=2)
+    assert report.protocol_error is None
+    np.testing.assert_array_equal(outputs, evaluate(cos, n, config))
+
+
+def test_cache_reuse(builds, tmp_path):
+    """The first build compiles; the second, with the same configuration, finds it."""
+    config = CONFIGS["squarings-3"]
+    # Verilator's runtime objects, the same for every design, come from the session cache
+    # (made by its first build), so that only the design is compiled here.
+    builds("default")
+    for runtime in (V.cache_root() / "verilator").glob("runtime-*"):
+        if not runtime.name.endswith(".tmp"):
+            shutil.copytree(runtime, tmp_path / "verilator" / runtime.name)
+    first = V.build_config(config, cache_dir=tmp_path)
+    assert not first.cached
+    stamp = first.executable.stat().st_mtime_ns
+    second = V.build_config(config, cache_dir=tmp_path)
+    assert second.cached and second.key == first.key
+    assert second.executable == first.executable
+    assert second.executable.stat().st_mtime_ns == stamp
+    assert second.seconds < 1.0
+    meta = json.loads((first.executable.parent / "build.json").read_text())
+    assert meta["key"] == first.key and meta["runtime_reused"]
+    # Another design (here: another module name) is another build.
+    text, sidecar = verilog(config, name="other_lobe")
+    assert V.build_key(text, sidecar) != first.key
+
+
+def test_cache_dir_resolution(tmp_path, monkeypatch):
+    monkeypatch.setenv("FXSHADE_CACHE_DIR", str(tmp_path / "explicit"))
+    assert V.cache_root() == tmp_path / "explicit"
+    monkeypatch.delenv("FXSHADE_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert V.cache_root() == tmp_path / "xdg" / "fxshade"
+    assert V.cache_root(tmp_path / "given") == tmp_path / "given"
+
+
+def test_verilator_is_the_wheels_script():
+    root = V.verilator_root()
+    assert (root / "bin" / "verilator").is_file()
+    env = V.verilator_environ()
+    assert env["VERILATOR_ROOT"] == str(root)
+    assert env["PATH"].split(":")[0] == str(root / "bin")
+    from verilator import __version__
+    assert V.verilator_version().startswith(__version__)
+
+
+def test_bad_arguments(builds):
+    config = CONFIGS["default"]
+    build = builds("default")
+    with pytest.raises(ValueError, match=r"backpressure must be a probability in \[0, 1\)"):
+        V.cosim_exhaustive(config, n_codes=[1], build=build, backpressure=1.0)
+    with pytest.raises(ValueError, match=r"gaps must be a probability"):
+        V.cosim_random(config, 10, build=build, gaps=-0.1)
+    with pytest.raises(ValueError, match=r"n_codes must lie in \[0, 1023\]"):
+        V.cosim_exhaustive(config, n_codes=[1024], build=build)
+    with pytest.raises(ValueError, match="same length"):
+        V.cosim_vectors(config, [1, 2], [3], build=build)
+    with pytest.raises(ValueError, match="another configuration"):
+        V.cosim_exhaustive(CONFIGS["truncate"], n_codes=[1], build=build)
+    with pytest.raises(ValueError, match="sidecar.*lacks the role 'out_y'"):
+        ports = {k: v for k, v in build.sidecar["ports"].items() if k != "out_y"}
+        V.build("module x; endmodule\n", {**build.sidecar, "ports": ports})
+
+
+def test_cli(builds, capsys, tmp_path):
+    builds("default")
+    assert main(["cosim", "--count", "20000", "--backpressure", "0.2", "--gaps", "0.1",
+                 "--seed", "4"]) == 0
+    out = capsys.readouterr().out
+    assert "build: cached" in out
+    assert "vectors checked: 20000 of 20000" in out
+    assert "mismatches: 0" in out and "M vectors/s" in out and "PASS" in out
+
+    other = tmp_path / "truncate.json"
+    CONFIGS["truncate"].save(other)
+    assert main(["cosim", "--count", "20000", "--model-config", str(other)]) == 1
+    out = capsys.readouterr().out
+    assert "mismatch: cos code" in out and "FAIL" in out
+
+    assert main(["cosim", "--count", "0"]) == 2
+    assert "--count must be at least 1" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_exhaustive_default_benchmark(capsys):
+    """The benchmark: every cos code times every n code (2**28 vectors) of the default
+    configuration, compared with the model; the target is 60 s on two cores."""
+    report = V.cosim_exhaustive(DatapathConfig())
+    with capsys.disabled():
+        print(f"\nexhaustive default: build {'cached' if report.build.cached else 'compiled'} "
+              f"in {report.build.seconds:.1f} s\n{report.summary()}")
+    assert report.ok
+    assert report.vectors == 1 << 28
