@@ -359,6 +359,13 @@ class DatapathConfig:
         return _unsigned_holding(norm.recip_code, norm.recip_frac_bits)
 
     @property
+    def factor_product_format(self):
+        """``s_k * (n + A)``, exact: the first of the two normalization products."""
+        last = self.squares[-1].fmt
+        return _unsigned_holding(last.one * (self.n_max_code + self.a_code),
+                                 last.frac_bits + self.n.frac_bits)
+
+    @property
     def y_full_format(self):
         """The output before its rounding, exact."""
         last = self.squares[-1].fmt
@@ -394,6 +401,7 @@ class DatapathConfig:
         if self.normalization.enabled:
             formats["factor"] = self.factor_format
             formats["recip"] = self.recip_format
+            formats["factor_product"] = self.factor_product_format
             formats["y_full"] = self.y_full_format
         formats["y"] = self.out.fmt
         return formats

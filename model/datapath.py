@@ -11,8 +11,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from .config import DatapathConfig
-from .fixed import check_codes, check_range, requantize
+from .config import DatapathConfig, INT64_BITS
+from .fixed import Rounding, check_codes, check_range, requantize
 
 __all__ = ["evaluate", "CHUNK", "default_threads"]
 
@@ -70,12 +70,35 @@ class _Constants:
         self.one_t = bound(config.t_full_format.one)
         self.a_code = config.a_code
         self.recip_code = config.normalization.recip_code
+        self.split = _recip_split(config) if dtype is not object else None
         if dtype is not object:
             self.one_c_scalar = np.uint64(config.cos.one)
             self.one_t_scalar = np.uint64(config.t_full_format.one)
         else:
             self.one_c_scalar = config.cos.one
             self.one_t_scalar = config.t_full_format.one
+
+
+def _recip_split(config):
+    """How to compute ``s_k (n + A) (1/B)`` and its rounding in ``uint64`` when the product
+    itself needs more than 63 bits: as ``p r_hi 2**L + p r_lo`` with ``p = s_k (n + A)``.
+
+    Returns the limb width ``L``, or None if every intermediate fits ``uint64`` directly or
+    no split keeps both partial products (and the rounding increment) below 2**63.
+    """
+    formats = config.intermediate_formats()
+    if not config.normalization.enabled or config.fits_int64:
+        return None
+    if max(fmt.word_bits for name, fmt in formats.items() if name != "y_full") + 1 > INT64_BITS:
+        return None
+    p_bits = formats["factor_product"].word_bits
+    r_bits = formats["recip"].word_bits
+    shift = formats["y_full"].frac_bits - config.out.fmt.frac_bits
+    room = INT64_BITS - 1 - p_bits
+    low = max(0, r_bits - room)
+    if low > min(room, shift) or shift > INT64_BITS - 1:
+        return None
+    return min(room, shift)
 
 
 def _run_chunk(x, n, config, k, work):
@@ -112,8 +135,21 @@ def _run_chunk(x, n, config, k, work):
         else:
             factor = type(n)(int(n) + k.a_code)
         np.multiply(x, factor, out=x)
-        np.multiply(x, type(x[0])(k.recip_code), out=x)
         frac += config.n.frac_bits + norm.recip_frac_bits
+        if k.split is None:
+            np.multiply(x, type(x[0])(k.recip_code), out=x)
+        else:
+            # floor((p r + h) / 2**s) = floor((p r_hi + floor((p r_lo + h) / 2**L)) / 2**(s-L))
+            shift = frac - config.out.fmt.frac_bits
+            low = np.multiply(x, np.uint64(k.recip_code & ((1 << k.split) - 1)),
+                              out=work[:size])
+            if config.out.rounding is Rounding.NEAREST and shift > 0:
+                np.add(low, np.uint64(1 << (shift - 1)), out=low)
+            np.right_shift(low, np.uint64(k.split), out=low)
+            np.multiply(x, np.uint64(k.recip_code >> k.split), out=x)
+            np.add(x, low, out=x)
+            np.right_shift(x, np.uint64(shift - k.split), out=x)
+            return x
     requantize(x, frac, config.out.fmt.frac_bits, config.out.rounding, out=x)
     return x
 
@@ -176,7 +212,7 @@ def evaluate(cos_code, n_code=None, config=None, *, threads=None):
     cos_flat = _flat(cos, shape)
     n_scalar = n.size == 1
     n_flat = n.reshape(-1) if n_scalar else _flat(n, shape)
-    fast = config.fits_int64
+    fast = config.fits_int64 or _recip_split(config) is not None
     if threads is None:
         threads = default_threads()
     elif isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:

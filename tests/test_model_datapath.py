@@ -214,3 +214,20 @@ def test_bad_config_and_threads():
         evaluate(1, 1, {"cos": 3})
     with pytest.raises(ValueError, match="threads must be an int >= 1"):
         evaluate(1, 1, threads=0)
+
+
+@pytest.mark.parametrize("kwargs", [
+    dict(normalization="seed", internal_frac=28),
+    dict(normalization="blinn", internal_frac=30, rounding="truncate"),
+    dict(normalization="custom", norm_a=3.0, norm_b=17.0, internal_frac=26,
+         out_rounding="truncate", recip_frac_bits=40),
+])
+def test_split_normalization_route(kwargs):
+    from fxshade.model.datapath import _recip_split
+    config = DatapathConfig.from_widths(**kwargs)
+    assert not config.fits_int64 and _recip_split(config) is not None
+    rng = np.random.default_rng(7)
+    cos = np.concatenate([rng.integers(55000, 65537, 4000), [65536, 0, -5, 70000]])
+    n = np.concatenate([rng.integers(0, 1024, 4000), [1023, 1023, 0, 1]])
+    y = evaluate(cos, n, config)
+    assert y.tolist() == [reference_scalar(int(c), int(k), config) for c, k in zip(cos, n)]
