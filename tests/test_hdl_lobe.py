@@ -1,0 +1,378 @@
+"""The lobe unit in Amaranth's simulator, bit for bit against ``fxshade.model.evaluate``."""
+
+import gc
+import warnings
+
+import numpy as np
+import pytest
+from amaranth.hdl import ClockDomain, Fragment, Module
+from amaranth.sim import Simulator
+from hypothesis import assume, given, strategies as st
+
+from fxshade.hdl.constmul import csd_digits
+from fxshade.hdl.lobe import LobeUnit, latency
+from fxshade.model import (DatapathConfig, FixedFormat, Normalization, Pipeline, Stage,
+                           evaluate)
+
+
+def random_config(rng):
+    """A random narrow configuration: any rounding, normalization, n_const and pipelining."""
+    while True:
+        n_bits = int(rng.integers(1, 7))
+        n_frac = int(rng.integers(0, min(n_bits, 2) + 1))
+        squarings = int(rng.integers(1, 7))
+        cos_frac = int(rng.integers(2, 9))
+        norm = str(rng.choice(["none", "none", "seed", "blinn", "custom"]))
+        widths = dict(
+            cos_frac=cos_frac, n_bits=n_bits, n_frac=n_frac,
+            t_frac=None if rng.random() < 0.3 else int(rng.integers(1, cos_frac + n_frac
+                                                                   + squarings + 3)),
+            internal_frac=int(rng.integers(1, 12)),
+            rounding=str(rng.choice(["nearest", "truncate"])),
+            out_rounding=str(rng.choice(["nearest", "truncate"])),
+            out_frac=int(rng.integers(0, 9)), squarings=squarings, normalization=norm,
+            recip_frac_bits=int(rng.integers(1, 20)),
+            n_const=None if rng.random() < 0.6 else int(rng.integers(0, 1 << n_bits)),
+            pipeline=Pipeline(registers=str(rng.choice(["single", "every"])),
+                              mul_input_regs=int(rng.choice([0, 0, 1, 2])),
+                              mul_output_regs=int(rng.choice([0, 0, 1, 2]))))
+        if norm == "custom":
+            widths.update(norm_a=float(rng.integers(0, 12)) / (1 << n_frac),
+                          norm_b=float(rng.uniform(0.5, 40)))
+        try:
+            return DatapathConfig.from_widths(**widths)
+        except ValueError:
+            continue
+
+
+def random_direct_config(rng):
+    """A random narrow configuration built stage by stage: an unsigned or signed cos with extra
+    integer bits, and t, squarings and output with their own fraction and word bits."""
+    def stage(frac):
+        return Stage(FixedFormat(False, frac + 1 + int(rng.integers(0, 3)), frac),
+                     str(rng.choice(["nearest", "truncate"])))
+    while True:
+        cos_frac = int(rng.integers(1, 8))
+        signed = bool(rng.random() < 0.7)
+        n_bits = int(rng.integers(1, 7))
+        try:
+            base = DatapathConfig(
+                cos=FixedFormat(signed, cos_frac + 1 + int(signed) + int(rng.integers(0, 3)),
+                                cos_frac),
+                n=FixedFormat(False, n_bits, int(rng.integers(0, min(n_bits, 2) + 1))),
+                t=stage(int(rng.integers(1, 12))),
+                squares=[stage(int(rng.integers(1, 12))) for _ in range(rng.integers(1, 7))],
+                out=Stage(FixedFormat(False, 40, int(rng.integers(0, 9))),
+                          str(rng.choice(["nearest", "truncate"]))),
+                normalization=Normalization(str(rng.choice(["none", "seed"])),
+                                            recip_frac_bits=int(rng.integers(4, 16))),
+                n_const=None if rng.random() < 0.7 else int(rng.integers(0, 1 << n_bits)),
+                pipeline=Pipeline(str(rng.choice(["single", "every"])),
+                                  int(rng.integers(0, 2)), int(rng.integers(0, 2))))
+            # The narrowest output that holds every value, plus up to two spare bits.
+            width = max(base.max_out_code.bit_length(), base.out.fmt.frac_bits, 1)
+            out = Stage(FixedFormat(False, width + int(rng.integers(0, 3)),
+                                    base.out.fmt.frac_bits), base.out.rounding)
+            return base.replace(out=out)
+        except ValueError:
+            continue
+
+
+def small_config(**changes):
+    """A narrow configuration, quick in pysim, with ``changes`` to :meth:`from_widths`."""
+    widths = dict(cos_frac=6, n_bits=4, internal_frac=8, out_frac=6)
+    widths.update(changes)
+    return DatapathConfig.from_widths(**widths)
+
+
+def corner_inputs(config):
+    """Every corner: c = 1, c = 0, c < 0, c = -1, the cos extremes, n = 0, n = max, and t
+    reaching 0 exactly (m = g n.one at d = g / n), plus their neighbours."""
+    one = config.cos.one
+    cos = {one, one - 1, 0, 1, -1, -one, config.cos.min_code, config.cos.max_code, one // 2}
+    if config.n_const is None:
+        n_codes = {code for code in (0, 1, config.n.max_code, config.n.one,
+                                     config.n.max_code - 1) if config.n.holds(code)}
+    else:
+        n_codes = {config.n_const}
+    pairs = {(c, n) for c in cos for n in n_codes}
+    # t = 0 exactly where d n = g n.one with d in cos LSBs: d = g n.one one / n.
+    target = config.exponent * config.n.one * one
+    for n in n_codes:
+        if n and target % n == 0 and target // n <= one:
+            d = target // n
+            for c in (one - d - 1, one - d, one - d + 1):
+                pairs.add((c, n))
+    return sorted((c, n) for c, n in pairs if config.cos.holds(c))
+
+
+def random_inputs(config, count, rng):
+    cos = rng.integers(config.cos.min_code, config.cos.max_code + 1, count)
+    if config.n_const is None:
+        n = rng.integers(0, config.n.max_code + 1, count)
+    else:
+        n = np.full(count, config.n_const)
+    return list(zip(cos.tolist(), n.tolist()))
+
+
+def run_stream(config, samples, *, rng, gap_probability=0.0, stall_probability=0.0,
+               extra_cycles=None):
+    """Push ``samples`` through a :class:`LobeUnit` with random input gaps and output stalls.
+
+    Returns
+    -------
+    dict
+        ``"outputs"``: the output codes in order; ``"accepted"`` / ``"delivered"``: the clock
+        cycles of each input and output transfer; ``"stalls"``: the cycles with a stalled
+        output; ``"unit"``: the unit.
+    """
+    unit = LobeUnit(config)
+    sim = Simulator(unit)
+    sim.add_clock(1e-6)
+    record = {"outputs": [], "accepted": [], "delivered": [], "stalls": [], "unit": unit}
+    budget = extra_cycles if extra_cycles is not None else \
+        int(len(samples) * 4 / max(1e-3, (1 - gap_probability) * (1 - stall_probability))) \
+        + 4 * unit.latency + 20
+    has_n = config.n_const is None
+
+    async def testbench(ctx):
+        pending = 0
+        cycle = 0
+        while cycle < budget and (pending < len(samples) or
+                                  len(record["outputs"]) < len(record["accepted"])):
+            offer = pending < len(samples) and (ctx.get(unit.input.valid) or
+                                                rng.random() >= gap_probability)
+            # Once valid is raised, it stays with its payload until the transfer.
+            ctx.set(unit.input.valid, int(offer))
+            if offer:
+                cos, n = samples[pending]
+                payload = {"cos": cos, "n": n} if has_n else {"cos": cos}
+                ctx.set(unit.input.payload, payload)
+            ready = int(rng.random() >= stall_probability)
+            ctx.set(unit.output.ready, ready)
+            if offer and ctx.get(unit.input.ready):
+                record["accepted"].append(cycle)
+                pending += 1
+            if ctx.get(unit.output.valid):
+                if ready:
+                    record["outputs"].append(ctx.get(unit.output.payload))
+                    record["delivered"].append(cycle)
+                else:
+                    record["stalls"].append(cycle)
+            await ctx.tick()
+            cycle += 1
+
+    sim.add_testbench(testbench)
+    sim.run()
+    return record
+
+
+def check_stream(config, samples, record):
+    """Every sample once, in order, bit-exact; each delayed by the latency plus the stalls."""
+    accepted = len(record["accepted"])
+    assert accepted == len(samples)
+    cos = np.array([c for c, _ in samples], dtype=np.int64)
+    n = np.array([n for _, n in samples], dtype=np.int64)
+    expected = evaluate(cos, n if config.n_const is None else None, config).tolist()
+    assert record["outputs"] == expected
+    latency = record["unit"].latency
+    stalls = np.array(record["stalls"])
+    for accept, deliver in zip(record["accepted"], record["delivered"]):
+        stalled = int(((stalls > accept) & (stalls < deliver)).sum())
+        assert deliver - accept == latency + stalled
+
+
+@pytest.mark.parametrize("registers", ["single", "every"])
+def test_corners_back_to_back(registers):
+    config = small_config(pipeline=Pipeline(registers=registers))
+    samples = corner_inputs(config)
+    record = run_stream(config, samples, rng=np.random.default_rng(1))
+    check_stream(config, samples, record)
+    # Back to back: one sample per clock, the first after exactly the latency.
+    assert record["accepted"] == list(range(len(samples)))
+    assert record["delivered"][0] == record["unit"].latency
+
+
+SPREAD = {
+    "default-narrow": {},
+    "single": dict(pipeline=Pipeline(registers="single")),
+    "mul-regs": dict(pipeline=Pipeline(registers="every", mul_input_regs=1, mul_output_regs=2)),
+    "single-mul-regs": dict(pipeline=Pipeline(registers="single", mul_input_regs=2)),
+    "truncate": dict(rounding="truncate"),
+    "mixed-rounding": dict(rounding="truncate", out_rounding="nearest"),
+    "exact-t": dict(t_frac=None),
+    "narrow-t": dict(t_frac=4),
+    "fractional-n": dict(n_bits=6, n_frac=2),
+    "n-const": dict(n_const=11),
+    "n-const-zero": dict(n_const=0),
+    "n-const-max": dict(n_const=15),
+    "seed-norm": dict(normalization="seed", recip_frac_bits=12),
+    "blinn-norm-n-const": dict(normalization="blinn", n_const=9),
+    "custom-norm-fractional-n": dict(normalization="custom", norm_a=1.5, norm_b=7.0, n_bits=5,
+                                     n_frac=1),
+    "norm-mul-regs": dict(normalization="seed", pipeline=Pipeline("every", 1, 1)),
+    "k1": dict(squarings=1),
+    "k2": dict(squarings=2),
+    "k3": dict(squarings=3),
+    "k5": dict(squarings=5),
+    "k6": dict(squarings=6, n_bits=7),
+    "wide-internal": dict(internal_frac=14, out_frac=10),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SPREAD))
+def test_spread_with_backpressure(name):
+    config = small_config(**SPREAD[name])
+    rng = np.random.default_rng(sum(map(ord, name)))
+    samples = corner_inputs(config) + random_inputs(config, 60, rng)
+    record = run_stream(config, samples, rng=rng, gap_probability=0.3, stall_probability=0.3)
+    check_stream(config, samples, record)
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_random_configs_with_backpressure(seed):
+    rng = np.random.default_rng(1000 + seed)
+    config = random_config(rng)
+    samples = corner_inputs(config) + random_inputs(config, 100, rng)
+    record = run_stream(config, samples, rng=rng, gap_probability=float(rng.uniform(0, 0.6)),
+                        stall_probability=float(rng.uniform(0, 0.6)))
+    check_stream(config, samples, record)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_stagewise_configs_with_backpressure(seed):
+    rng = np.random.default_rng(2000 + seed)
+    config = random_direct_config(rng)
+    samples = corner_inputs(config) + random_inputs(config, 80, rng)
+    record = run_stream(config, samples, rng=rng, gap_probability=0.3, stall_probability=0.3)
+    check_stream(config, samples, record)
+
+
+@pytest.mark.parametrize("stalled", [False, True])
+def test_reset_mid_stream_leaves_no_stale_valid(stalled):
+    config = small_config(pipeline=Pipeline("every", mul_output_regs=1))
+    unit = LobeUnit(config)
+    m = Module()
+    m.domains.sync = domain = ClockDomain("sync")
+    m.submodules.unit = unit
+    sim = Simulator(m)
+    sim.add_clock(1e-6, domain="sync")
+    rng = np.random.default_rng(5)
+    before = random_inputs(config, 2 * unit.latency, rng)
+    after = random_inputs(config, 20, rng)
+    seen = []
+
+    async def testbench(ctx):
+        # Fill the pipeline; then, with samples in flight (held by a stalled output or not),
+        # reset for one clock.
+        for cos, n in before:
+            ctx.set(unit.input.valid, 1)
+            ctx.set(unit.input.payload, {"cos": cos, "n": n})
+            ctx.set(unit.output.ready, 0 if stalled else 1)
+            await ctx.tick()
+        ctx.set(unit.input.valid, 0)
+        assert ctx.get(unit.output.valid)
+        ctx.set(domain.rst, 1)
+        await ctx.tick()
+        ctx.set(domain.rst, 0)
+        ctx.set(unit.output.ready, 1)
+        for _ in range(unit.latency + 3):
+            assert not ctx.get(unit.output.valid)
+            await ctx.tick()
+        # The unit works normally after the reset: every new sample, and no old one.
+        for index in range(len(after) + unit.latency + 2):
+            if index < len(after):
+                cos, n = after[index]
+                ctx.set(unit.input.valid, 1)
+                ctx.set(unit.input.payload, {"cos": cos, "n": n})
+            else:
+                ctx.set(unit.input.valid, 0)
+            if ctx.get(unit.output.valid):
+                seen.append(ctx.get(unit.output.payload))
+            await ctx.tick()
+
+    sim.add_testbench(testbench)
+    sim.run()
+    cos, n = np.array(after).T
+    assert seen == evaluate(cos, n, config).tolist()
+
+
+@pytest.mark.parametrize("pipeline, squarings, norm, expected", [
+    (Pipeline("single"), 4, "none", 1),
+    (Pipeline("every"), 4, "none", 6),
+    (Pipeline("every"), 4, "seed", 8),
+    (Pipeline("every", 1, 1), 4, "none", 16),
+    (Pipeline("single", 1, 0), 4, "seed", 8),
+    (Pipeline("every"), 1, "none", 3),
+    (Pipeline("every", 0, 2), 6, "blinn", 28),
+])
+def test_declared_latency(pipeline, squarings, norm, expected):
+    config = DatapathConfig.from_widths(squarings=squarings, normalization=norm,
+                                        pipeline=pipeline)
+    assert latency(config) == expected
+    unit = LobeUnit(config)
+    assert unit.latency == expected
+    Fragment.get(unit, None)  # elaboration checks its register count against the latency
+
+
+def test_default_config_back_to_back():
+    """The full-width default configuration, briefly: the widths of the real unit."""
+    config = DatapathConfig()
+    samples = corner_inputs(config) + random_inputs(config, 40, np.random.default_rng(3))
+    record = run_stream(config, samples, rng=np.random.default_rng(4), stall_probability=0.2)
+    check_stream(config, samples, record)
+
+
+@st.composite
+def configs(draw):
+    """Any configuration the model accepts, wide ones included (elaboration only)."""
+    n_bits = draw(st.integers(1, 16))
+    squarings = draw(st.integers(1, 6))
+    norm = draw(st.sampled_from(["none", "seed", "blinn", "custom"]))
+    n_frac = draw(st.integers(0, min(n_bits, 4)))
+    widths = dict(
+        cos_frac=draw(st.integers(1, 24)), n_bits=n_bits, n_frac=n_frac,
+        t_frac=draw(st.one_of(st.none(), st.integers(1, 40))),
+        internal_frac=draw(st.integers(1, 40)),
+        rounding=draw(st.sampled_from(["nearest", "truncate"])),
+        out_rounding=draw(st.sampled_from(["nearest", "truncate"])),
+        out_frac=draw(st.integers(0, 24)), squarings=squarings, normalization=norm,
+        recip_frac_bits=draw(st.integers(1, 40)),
+        n_const=draw(st.one_of(st.none(), st.integers(0, (1 << n_bits) - 1))),
+        pipeline=Pipeline(draw(st.sampled_from(["single", "every"])),
+                          draw(st.integers(0, 4)), draw(st.integers(0, 4))))
+    if norm == "custom":
+        widths.update(norm_a=draw(st.integers(0, 64)) / (1 << n_frac),
+                      norm_b=draw(st.floats(0.01, 1000)))
+    try:
+        return DatapathConfig.from_widths(**widths)
+    except ValueError:
+        assume(False)
+
+
+@given(configs())
+def test_every_accepted_config_elaborates(config):
+    unit = LobeUnit(config)
+    Fragment.get(unit, None)
+    assert len(unit.output.payload) == config.out.fmt.word_bits
+    assert len(unit.input.payload.cos) == config.cos.word_bits
+    assert hasattr(unit.input.payload, "n") == (config.n_const is None)
+
+
+def test_csd_digits():
+    for constant in list(range(300)) + [2 ** 32 - 1, 0x1_4D2F_0E3B, 175_000_000]:
+        digits = csd_digits(constant)
+        assert sum(sign << shift for shift, sign in digits) == constant
+        shifts = [shift for shift, _ in digits]
+        assert all(b - a >= 2 for a, b in zip(shifts, shifts[1:]))
+    with pytest.raises(ValueError, match="constant"):
+        csd_digits(-1)
+
+
+def test_rejects_other_configs():
+    with warnings.catch_warnings():
+        # The half-built unit is collected unused; that is expected here.
+        warnings.simplefilter("ignore")
+        with pytest.raises(TypeError, match="config must be a DatapathConfig"):
+            LobeUnit({"cos": 1})
+        gc.collect()
