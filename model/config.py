@@ -157,6 +157,11 @@ class Pipeline:
         multiplier (and after the input clamp).
     mul_input_regs, mul_output_regs : int
         Extra register stages before and after each multiplier, for Fmax; 0 to 4 each.
+
+    The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
+    and ``* 1/B``; those by constants (``n_const``, ``1/B``) are shifts and adds but count
+    alike. With ``M`` multipliers the latency is ``(1 + M if "every" else 1)
+    + (mul_input_regs + mul_output_regs) * M`` cycles (:func:`fxshade.hdl.lobe.latency`).
     """
     registers: str = "every"
     mul_input_regs: int = 0
