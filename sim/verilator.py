@@ -415,10 +415,12 @@ class CosimReport:
 
     def summary(self):
         """A few lines for people."""
+        latency = "" if self.latency_min is None else \
+            f", latency {self.latency_min}..{self.latency_max} cycles"
         lines = [f"vectors checked: {self.vectors} of {self.expected_vectors}",
                  f"mismatches: {self.mismatches}",
-                 f"cycles: {self.cycles}, latency {self.latency_min}..{self.latency_max}",
-                 f"time: {self.seconds:.2f} s, {self.vectors_per_second / 1e6:.2f} M vectors/s"]
+                 f"cycles: {self.cycles}{latency}",
+                 f"time: {self.seconds:.2f} s, {self.vectors_per_second:,.0f} vectors/s"]
         lines += [f"  mismatch: {m}" for m in self.first_mismatches]
         if self.protocol_error:
             lines.append(f"protocol error: {self.protocol_error}")

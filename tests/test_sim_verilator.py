@@ -15,6 +15,7 @@ from fxshade.hdl.export import verilog
 from fxshade.model import DatapathConfig, Pipeline, evaluate
 from fxshade.sim import verilator as V
 from fxshade.sim.cli import main
+from fxshade.sim.icarus import cosim_icarus, icarus_available, simulate_icarus
 
 pytestmark = pytest.mark.skipif(shutil.which("make") is None or shutil.which("c++") is None,
                                 reason="Verilator builds need make and a C++ compiler")
@@ -120,6 +121,38 @@ def test_simulate_returns_outputs(builds):
     np.testing.assert_array_equal(outputs, evaluate(cos, n, config))
 
 
+@pytest.mark.skipif(not icarus_available(),
+                    reason="iverilog/vvp not on PATH: the Icarus co-simulation is skipped")
+@pytest.mark.parametrize("name", ["default", "n-const", "norm-seed"])
+def test_icarus_same_vectors(builds, name):
+    """The vectors that Verilator runs also run through Icarus: both equal the model."""
+    config = CONFIGS[name]
+    cos, n = V.random_vectors(config, 3000, seed=5)
+    cos = np.concatenate([[config.cos.one, 0, -1, config.cos.min_code, config.cos.max_code],
+                          cos])
+    if n is not None:
+        n = np.concatenate([[0, config.n.max_code, 1, 0, config.n.max_code], n])
+    in_verilator, report = V.simulate(builds(name), cos, n, backpressure=0.3, gaps=0.2)
+    assert report.protocol_error is None
+    text, sidecar = verilog(config)
+    in_icarus, report = simulate_icarus(text, sidecar, cos, n, backpressure=0.3, gaps=0.2,
+                                        seed=9)
+    assert report.protocol_error is None
+    expected = evaluate(cos, n, config)
+    np.testing.assert_array_equal(in_icarus, expected)
+    np.testing.assert_array_equal(in_verilator, expected)
+
+
+@pytest.mark.skipif(not icarus_available(),
+                    reason="iverilog/vvp not on PATH: the Icarus co-simulation is skipped")
+def test_icarus_reports_mismatches():
+    config, other = CONFIGS["default"], CONFIGS["truncate"]
+    cos, n = V.random_vectors(config, 2000, seed=1)
+    report = cosim_icarus(config, cos, n, model_config=other, max_report=3)
+    assert report.mismatches == int((evaluate(cos, n, config) != evaluate(cos, n, other)).sum())
+    assert report.mismatches > 0 and len(report.first_mismatches) == 3 and not report.ok
+
+
 def test_cache_reuse(builds, tmp_path):
     """The first build compiles; the second, with the same configuration, finds it."""
     config = CONFIGS["squarings-3"]
@@ -188,7 +221,7 @@ def test_cli(builds, capsys, tmp_path):
     out = capsys.readouterr().out
     assert "build: cached" in out
     assert "vectors checked: 20000 of 20000" in out
-    assert "mismatches: 0" in out and "M vectors/s" in out and "PASS" in out
+    assert "mismatches: 0" in out and " vectors/s" in out and "PASS" in out
 
     other = tmp_path / "truncate.json"
     CONFIGS["truncate"].save(other)
