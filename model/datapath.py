@@ -101,17 +101,21 @@ def _recip_split(config):
     return min(room, shift)
 
 
-def _run_chunk(x, n, config, k, work):
+def _run_chunk(x, n, config, k, work, cos_range):
     """Run the datapath in place on ``x``, the cos codes of one chunk, signed.
 
-    ``n`` is an unsigned array of the same length or a scalar; ``work`` is a scratch buffer.
+    ``n`` is an unsigned array of the same length or a scalar; ``work`` is a scratch buffer;
+    ``cos_range`` the smallest and largest code of ``x`` (the clamp is skipped where it would
+    change nothing).
     """
     size = len(x)
     # c = clamp(cos, 0, 1), then d = 1 - c, exact.
-    np.maximum(x, k.zero[:size] if k.dtype is not object else 0, out=x)
+    if cos_range[0] < 0:
+        np.maximum(x, k.zero[:size] if k.dtype is not object else 0, out=x)
     if k.dtype is not object:
         x = x.view(np.uint64)
-    np.minimum(x, k.one_c[:size] if k.dtype is not object else k.one_c, out=x)
+    if cos_range[1] > config.cos.one:
+        np.minimum(x, k.one_c[:size] if k.dtype is not object else k.one_c, out=x)
     np.subtract(k.one_c_scalar, x, out=x)
     # m = d * n, exact.
     np.multiply(x, n, out=x)
@@ -231,7 +235,7 @@ def evaluate(cos_code, n_code=None, config=None, *, threads=None):
             stop = min(start + chunk, end)
             # Inputs are range-checked a chunk at a time, while the chunk is in cache; on an
             # error nothing is returned, so no partial result escapes.
-            check_range(cos_flat[start:stop], config.cos, "cos_code")
+            cos_range = check_range(cos_flat[start:stop], config.cos, "cos_code")
             if not n_scalar:
                 check_range(n_flat[start:stop], config.n, "n_code")
             if fast:
@@ -241,13 +245,13 @@ def evaluate(cos_code, n_code=None, config=None, *, threads=None):
                 np.copyto(x, cos_flat[start:stop])
                 nn = (n_flat[0].view(np.uint64) if n_scalar
                       else n_flat[start:stop].view(np.uint64))
-                _run_chunk(x, nn, config, constants, work)
+                _run_chunk(x, nn, config, constants, work, cos_range)
             else:
                 x = buf[:stop - start]
                 x[...] = cos_flat[start:stop].tolist()
                 nn = (int(n_flat[0]) if n_scalar
                       else np.array(n_flat[start:stop].tolist(), dtype=object))
-                result[start:stop] = _run_chunk(x, nn, config, constants, work)
+                result[start:stop] = _run_chunk(x, nn, config, constants, work, cos_range)
 
     if threads == 1:
         run_range(0, size)

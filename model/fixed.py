@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Rounding", "FixedFormat", "requantize", "check_codes", "check_range", "MAX_WORD_BITS",
-           "MAX_CODE_BITS"]
+__all__ = ["Rounding", "FixedFormat", "requantize", "check_codes", "check_range",
+           "MAX_WORD_BITS", "MAX_CODE_BITS"]
 
 
 #: Widest word a format may have. Formats of user-facing codes (cos, n, output) are further
@@ -106,13 +106,21 @@ def check_codes(codes, fmt, name, *, whole=True):
 
 
 def check_range(codes, fmt, name):
-    """Raise a ValueError naming ``name`` if a code lies outside ``fmt``."""
-    if codes.size:
-        lo, hi = int(codes.min()), int(codes.max())
-        if lo < fmt.min_code or hi > fmt.max_code:
-            bad = lo if lo < fmt.min_code else hi
-            raise ValueError(f"{name} must lie in [{fmt.min_code}, {fmt.max_code}] for {fmt}, "
-                             f"but holds {bad}")
+    """Raise a ValueError naming ``name`` if a code lies outside ``fmt``.
+
+    Returns
+    -------
+    (int, int) or None
+        The smallest and largest code, or None for an empty array.
+    """
+    if not codes.size:
+        return None
+    lo, hi = int(codes.min()), int(codes.max())
+    if lo < fmt.min_code or hi > fmt.max_code:
+        bad = lo if lo < fmt.min_code else hi
+        raise ValueError(f"{name} must lie in [{fmt.min_code}, {fmt.max_code}] for {fmt}, "
+                         f"but holds {bad}")
+    return lo, hi
 
 
 @dataclass(frozen=True)
