@@ -47,8 +47,8 @@ class LobeUnit(wiring.Component):
     * the output re-quantization.
 
     With ``config.pipeline.registers == "every"``, a register column follows the clamp and every
-    multiplication (the last one is the output register); with ``"single"``, the output register
-    is the only one. ``mul_input_regs`` and ``mul_output_regs`` add columns before and after
+    multiplication with its re-quantization (the last one is the output register); with
+    ``"single"``, the output register is the only one. ``mul_input_regs`` and ``mul_output_regs`` add columns before and after
     each multiplication, including the constant ones (``d * n_const``, ``* 1/B``,
     ``* (n_const + A)``), which are built from shifts and adds. There is no division.
 
