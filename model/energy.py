@@ -147,6 +147,13 @@ def _breakpoints(n, theta_rad):
 
 
 def _float_reflectance(lobe, n, theta_deg, nodes):
+    # Blocks of exponents keep the (n, theta, piece, node) arrays to a few megabytes.
+    block = max(1, (1 << 17) // (len(theta_deg) * nodes))
+    return np.concatenate([_float_reflectance_block(lobe, n[i:i + block], theta_deg, nodes)
+                           for i in range(0, len(n), block)])
+
+
+def _float_reflectance_block(lobe, n, theta_deg, nodes):
     f = FLOAT_LOBES[lobe]
     theta_rad = np.radians(theta_deg)
     cuts = _breakpoints(n, theta_rad)                       # (N, T, P)
@@ -468,6 +475,16 @@ def energy_findings(n=None, incidence_deg=None, *, nodes=32):
     seed_scaled, seed_t, seed_n, seed_r = verdict(6.0, 24.55)
     seed_above = _interval_above_one(
         n, seed_scaled, lambda x: raw_at(x, seed_t) * (x + 6.0) / 24.55)
+    seed_theta_limit = None
+    if seed_r > 1:
+        # The largest incidence at which the seed factor still exceeds R = 1 (R falls with
+        # the incidence at every n here), at the exponent of the largest excess.
+        above = theta[(raw * ((n + 6.0) / 24.55)[:, None] > 1).any(axis=0)]
+        below = theta[theta > above.max()] if above.size else theta
+        hi = float(below.min()) if below.size else INCIDENCE_RANGE[1]
+        seed_theta_limit = _bisect_root(
+            lambda t: raw_at(seed_n, t) * (seed_n + 6.0) / 24.55 - 1, float(above.max())
+            if above.size else 0.0, hi)
     per_incidence = []
     for j, t in enumerate(theta):
         exceed_raw = n[raw[:, j] > 1]
@@ -515,6 +532,7 @@ def energy_findings(n=None, incidence_deg=None, *, nodes=32):
             "n_above_1": seed_above,
             "max_R": float(max(seed_scaled.max(), seed_r)), "n_max_R": float(seed_n),
             "incidence_max_R_deg": seed_t,
+            "incidence_above_1_deg": seed_theta_limit,
             "min_peak_R": float(seed_scaled.min()),
             "n_min_peak_R": float(n[np.argmin(seed_scaled)])},
         "per_incidence": per_incidence,

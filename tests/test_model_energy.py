@@ -187,3 +187,15 @@ def test_bad_input_names_the_parameter():
     with pytest.raises(ValueError, match="n must be a sorted"):
         energy_findings([5.0, 1.0, 3.0])
     assert set(LOBES) == {"raw", "seed", "blinn", "blinn-exact", "corrected", "fixed"}
+
+
+@pytest.mark.slow
+def test_claims_on_a_one_degree_grid():
+    findings = energy_findings(np.arange(1.0, 1001.0), np.arange(0.0, 85.5, 1.0))
+    assert findings["peak_incidence_deg"] == [0.0]
+    assert findings["corrected"]["max_R"] <= 1.0
+    assert findings["seed_claim"]["max_R"] == pytest.approx(1.0016, abs=1e-4)
+    by_incidence = {row["incidence_deg"]: row for row in findings["per_incidence"]}
+    # The seed factor exceeds R = 1 only within a few degrees of normal incidence.
+    assert by_incidence[1.0]["seed_n_above_1"] is not None
+    assert by_incidence[5.0]["seed_n_above_1"] is None

@@ -1,0 +1,27 @@
+"""``fxshade report``: the offline HTML report with its data and plots."""
+
+import os
+
+from .cliconfig import add_config_arguments, config_from_args
+
+HELP = ("write an offline HTML report (error, energy, error against bit width, rendered "
+        "highlights) with its CSV/JSON data and PNG plots")
+
+
+def add_arguments(parser):
+    parser.add_argument("-o", "--output", required=True, metavar="DIR",
+                        help="directory to write into (created if needed)")
+    parser.add_argument("--quick", action="store_true",
+                        help="a reduced sweep and fewer exponents (about 30 s)")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="do not draw the progress bar on stderr")
+    add_config_arguments(parser)
+
+
+def run(args):
+    from .report import ReportPlan, build_report
+    config = config_from_args(args)
+    build_report(args.output, plan=ReportPlan(quick=args.quick), config=config,
+                 progress=not args.no_progress)
+    print(os.path.join(args.output, "report.html"))
+    return 0

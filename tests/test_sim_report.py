@@ -1,0 +1,141 @@
+import csv
+import json
+import os
+import re
+
+import numpy as np
+import pytest
+
+from fxshade.model import DatapathConfig
+from fxshade.model.energy import LOBES, reflectance
+from fxshade.model.metrics import approximation_error, quantization_error
+from fxshade.sim import render
+from fxshade.sim.cli import main
+from fxshade.sim.report import ReportPlan, build_report
+from fxshade.sim.sweep import (SWEEP_EXPONENTS, SweepPoint, axis_points, grid_points,
+                               sweep_point)
+
+
+def test_sweep_point_agrees_with_the_model():
+    point = SweepPoint(10, 14, "truncate")
+    row = sweep_point(point)
+    config = point.config()
+    quant = quantization_error(config, budget=1 << 23)
+    assert (row["max_ulp"], row["mean_ulp"], row["quant_exhaustive"]) == (
+        quant.max_ulp, quant.mean_ulp, True)
+    approx = approximation_error("unit", config, max_cos_codes=1 << 14,
+                                 n_codes=config.n.quantize(np.array(SWEEP_EXPONENTS, float)))
+    assert row["max_rel_core50"] == approx.max_rel_core50
+    fixed = reflectance("fixed", float(row["energy_worst_n"]), 0.0, config=config)
+    exact = reflectance("corrected", float(row["energy_worst_n"]), 0.0)
+    assert row["energy_max_deviation"] == pytest.approx(abs(fixed - exact), rel=1e-12)
+
+
+def test_sweep_points():
+    points = axis_points()
+    assert len(points) == len(set(points)) == 2 * (17 + 23) - 2
+    assert {p.cos_frac for p in points} == set(range(8, 25))
+    assert {p.internal_frac for p in points} == set(range(10, 33))
+    assert len(grid_points()) == 782
+    with pytest.raises(ValueError, match="cos_frac must lie in"):
+        SweepPoint(7, 20)
+    with pytest.raises(ValueError, match="internal_frac must lie in"):
+        SweepPoint(16, 33)
+    with pytest.raises(ValueError, match="rounding must be one of"):
+        SweepPoint(16, 20, "floor")
+
+
+def test_render_unit_is_the_bit_accurate_model():
+    normals, mask = render.closeup_normals(32, 64)
+    unit = render.specular(normals, 64.0, "unit")
+    blinn = render.specular(normals, 64.0, "blinn")
+    assert mask.any() and unit.max() > 0.9
+    assert np.abs(unit - blinn)[mask].max() < 0.05
+    assert render.shade(normals, mask, unit).max() <= 1.0
+    with pytest.raises(ValueError, match="lobe must be one of"):
+        render.specular(normals, 64.0, "phong")
+    with pytest.raises(ValueError, match="size must be"):
+        render.sphere_normals(4)
+
+
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    tables = build_report(str(out), plan=ReportPlan(quick=True), progress=False)
+    return out, tables
+
+
+def test_quick_report_files(quick_report):
+    out, tables = quick_report
+    for name in ("report.html", "tables.json", "sweep.csv", "energy.csv", "approximation.csv",
+                 "lobes.csv", "opcounts.csv", "renders.csv"):
+        assert (out / name).stat().st_size > 0
+    pngs = sorted(os.listdir(out / "plots"))
+    assert pngs == sorted(["sweep.png", "lobes.png", "energy.png", "opcounts.png",
+                           "render_n8.png", "render_n64.png", "render_n512.png"])
+    page = (out / "report.html").read_text(encoding="utf-8")
+    # Self-contained: every image is embedded, nothing is fetched; no absolute paths.
+    sources = re.findall(r'src="([^"]*)"', page)
+    assert len(sources) == len(pngs) and all(s.startswith("data:image/png;base64,")
+                                             for s in sources)
+    assert "http" not in page and str(out) not in page
+    for png in pngs:
+        assert b"Software" not in (out / "plots" / png).read_bytes()[:4096]
+
+
+def test_quick_report_tables_agree_with_the_model(quick_report):
+    out, tables = quick_report
+    data = json.loads((out / "tables.json").read_text(encoding="utf-8"))
+    assert data["quantization"] == quantization_error(DatapathConfig()).to_dict()
+    rows = [r for r in data["energy"] if r["incidence_deg"] in (0.0, 60.0)
+            and r["n"] in (1.0, 18.0, 1000.0)]
+    assert {r["lobe"] for r in rows} == set(LOBES)
+    for r in rows:
+        assert r["R"] == pytest.approx(float(reflectance(r["lobe"], r["n"], r["incidence_deg"])),
+                                       abs=1e-12)
+    findings = data["energy_findings"]
+    assert not findings["seed_claim"]["holds"] and findings["raw_claim"]["holds"]
+    assert findings["corrected"]["max_R"] <= 1.0
+    with open(out / "sweep.csv", newline="", encoding="utf-8") as file:
+        sweep = list(csv.DictReader(file))
+    assert len(sweep) == len(data["sweep"]) == len(ReportPlan(quick=True).sweep_points())
+    first = data["sweep"][0]
+    point = SweepPoint(first["cos_frac"], first["internal_frac"], first["rounding"])
+    assert sweep_point(point) == first
+    assert float(sweep[0]["max_ulp"]) == first["max_ulp"]
+    seed_row = next(r for r in data["approximation"] if r["lobe"] == "seed"
+                    and r["n_range"].startswith("16"))
+    config = DatapathConfig()
+    n_codes = config.n.quantize(np.array([n for n in SWEEP_EXPONENTS if n >= 16], float))
+    assert seed_row["max_abs"] == approximation_error(
+        "seed", config, n_codes=n_codes, max_cos_codes=1 << 12).max_abs
+
+
+def test_report_plots_are_deterministic(tmp_path, quick_report):
+    out, tables = quick_report
+    from fxshade.sim.report import _plot_energy, _plot_opcounts
+    first = _plot_opcounts(tables["opcounts"], str(tmp_path))["opcounts.png"]
+    assert first == (out / "plots" / "opcounts.png").read_bytes()
+    again = _plot_energy(tables["energy"], tables["energy_findings"], str(tmp_path))
+    assert again["energy.png"] == (out / "plots" / "energy.png").read_bytes()
+
+
+def test_energy_command_json(capsys):
+    assert main(["energy", "--n", "1,18", "--incidence", "0,45", "--json"]) == 0
+    records = json.loads(capsys.readouterr().out)
+    assert len(records) == 2 * 2 * len(LOBES)
+    assert set(records[0]) == {"n", "incidence_deg", "lobe", "R"}
+    for r in records:
+        assert r["R"] == pytest.approx(float(reflectance(r["lobe"], r["n"],
+                                                         r["incidence_deg"])), abs=1e-12)
+
+
+def test_energy_command_table_and_errors(capsys):
+    assert main(["energy", "--n", "18", "--incidence", "0"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["n", "incidence", *LOBES]
+    assert float(lines[1].split()[3]) == pytest.approx(1.0016, abs=1e-4)  # seed, n = 18
+    assert main(["energy", "--n", "0.5"]) == 2
+    assert "--n values must lie in [1, 1000]" in capsys.readouterr().err
+    assert main(["energy", "--incidence", "90"]) == 2
+    assert main(["energy", "--n", "1.5"]) == 2
