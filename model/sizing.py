@@ -24,7 +24,7 @@ The printed bound is thus a maximum measured over every input, not an estimate.
 import functools
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -226,6 +226,7 @@ class SizingResult:
     pruned_by_bound: int  #: dearer than the cheapest analytically certain candidate
     rejected_by_witness: int
     enumerated: int  #: candidates whose every input was evaluated
+    alternatives: tuple = ()  #: further proven results, dearer, cheapest first
 
     def to_dict(self):
         config = self.config
@@ -285,24 +286,37 @@ class _Witnesses:
             yield worst
 
 
-def design(goal):
+def design(goal, alternatives=1):
     """The cheapest configuration of the search space that meets ``goal``, proven.
+
+    Parameters
+    ----------
+    goal : SizingGoal
+    alternatives : int
+        How many proven configurations to return, cheapest first (for a final choice by
+        synthesized cost). Only candidates up to the analytically certain one are visited,
+        so fewer may come back.
 
     Returns
     -------
     SizingResult
+        The cheapest; with ``alternatives > 1``, ``result.alternatives`` holds the others
+        as ``SizingResult`` objects too.
 
     Raises
     ------
     ValueError
         If no candidate of the space meets the goal (raise ``max_guard`` or the target).
     """
+    if isinstance(alternatives, bool) or not isinstance(alternatives, int) or alternatives < 1:
+        raise ValueError(f"alternatives must be an int >= 1, not {alternatives!r}")
     space = sorted(candidates(goal))
     certain = next((c for c in space
                     if analytic_bound(c.config(goal)) < goal.max_error_ulp), None)
     visit = space if certain is None else [c for c in space if c <= certain]
     witnesses = _Witnesses(goal.base_config())
     rejected = enumerated = 0
+    found = []
     for candidate in visit:
         config = candidate.config(goal)
         if not all(_meets(goal, worst) for worst in witnesses.max_ulp(config)):
@@ -315,14 +329,20 @@ def design(goal):
                              f"n_bits={goal.n_bits} has too many inputs to enumerate; "
                              f"lower cos_frac or n_bits")
         if _meets(goal, bound.max_ulp):
-            return SizingResult(goal=goal, config=config, bound=bound,
-                                analytic_ulp=analytic_bound(config), cost=candidate.cost,
-                                searched=len(space), pruned_by_bound=len(space) - len(visit),
-                                rejected_by_witness=rejected, enumerated=enumerated)
-        witnesses.add(bound.worst_cos_code, bound.worst_n_code, config)
-    raise ValueError(f"no configuration with at most {goal.max_guard} guard bits meets "
-                     f"max_error_ulp < {goal.max_error_ulp} at out_frac={goal.out_frac}; "
-                     f"raise max_guard")
+            found.append(SizingResult(
+                goal=goal, config=config, bound=bound, analytic_ulp=analytic_bound(config),
+                cost=candidate.cost, searched=len(space),
+                pruned_by_bound=len(space) - len(visit), rejected_by_witness=rejected,
+                enumerated=enumerated))
+            if len(found) == alternatives:
+                break
+        else:
+            witnesses.add(bound.worst_cos_code, bound.worst_n_code, config)
+    if not found:
+        raise ValueError(f"no configuration with at most {goal.max_guard} guard bits meets "
+                         f"max_error_ulp < {goal.max_error_ulp} at out_frac={goal.out_frac}; "
+                         f"raise max_guard")
+    return replace(found[0], alternatives=tuple(found[1:]))
 
 
 def brute_force(goal):

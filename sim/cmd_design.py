@@ -1,6 +1,7 @@
 """``fxshade design``: the cheapest datapath that meets an error target, proven."""
 
 import json
+import os
 
 from fxshade.model.sizing import SizingGoal, design
 from .parallel import map_points
@@ -27,6 +28,13 @@ def add_arguments(parser):
                         help="normalization (n + A)/B (default none)")
     parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"],
                         help="count DSP blocks first (18x18, 16x16 or 25x18 multipliers)")
+    parser.add_argument("--synth", type=int, default=0, metavar="K",
+                        help="with --target: synthesize the K cheapest proven candidates with "
+                             "Yosys and keep the one with the fewest DSPs, then LUTs + FFs "
+                             "(default 0: the modelled cost decides)")
+    parser.add_argument("--workdir", default="fxshade-design",
+                        help="folder for the synthesis runs of --synth (default "
+                             "./fxshade-design)")
     parser.add_argument("--max-guard", type=int, default=10, metavar="G",
                         help="squarings keep at most F + G fraction bits (default 10)")
     parser.add_argument("--table", action="store_true",
@@ -49,20 +57,40 @@ def _goal(args, out_frac):
                       normalization=args.norm, target=args.target, max_guard=args.max_guard)
 
 
-def _row(goal):
-    return design(goal).to_dict()
+def _solve(goal, synth, workdir):
+    """The proven winner as a dict; with ``synth`` candidates, chosen by synthesized cost."""
+    if not synth:
+        return design(goal).to_dict()
+    from .design_synth import choose_by_synthesis
+    choice = choose_by_synthesis(design(goal, alternatives=synth), goal.target,
+                                 os.path.join(workdir, f"out{goal.out_frac}"))
+    row = choice.result.to_dict()
+    row["resources"] = choice.resources
+    row["synthesized_candidates"] = [
+        {"square_fracs": [s.fmt.frac_bits for s in result.config.squares],
+         "t_frac": result.config.t.fmt.frac_bits, "resources": resources}
+        for result, resources in choice.tried]
+    return row, choice.result.config
+
+
+def _row(point):
+    goal, synth, workdir = point
+    solved = _solve(goal, synth, workdir)
+    return solved[0] if synth else solved
 
 
 def _print_table(rows):
     header = ("out_frac", "proven ulp", "t", "squarings", "rounding t/sq/out", "multipliers",
-              "cost")
+              "cost", "LUT/carry/FF/DSP")
     lines = [header]
     for row in rows:
         roundings = row["roundings"]
+        r = row.get("resources")
         lines.append((str(row["out_frac"]), f"{row['proven_max_error_ulp']:.4f}",
                       str(row["t_frac"]), ",".join(map(str, row["square_fracs"])),
                       "/".join(roundings[k][0] for k in ("t", "squares", "out")),
-                      " ".join(row["multipliers"]), ",".join(map(str, row["cost"]))))
+                      " ".join(row["multipliers"]), ",".join(map(str, row["cost"])),
+                      "-" if r is None else f"{r['luts']}/{r['carry']}/{r['ffs']}/{r['dsps']}"))
     widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
     for line in lines:
         print("  ".join(cell.ljust(width) for cell, width in zip(line, widths)).rstrip())
@@ -75,8 +103,10 @@ def run(args):
         if not 1 <= args.first <= args.last <= 40:
             raise ValueError(f"--from and --to must satisfy 1 <= from <= to <= 40, "
                              f"not {args.first} and {args.last}")
-        goals = [_goal(args, f) for f in range(args.first, args.last + 1)]
-        rows = map_points(_row, goals, args.jobs)
+        _check_synth(args)
+        points = [(_goal(args, f), args.synth, args.workdir)
+                  for f in range(args.first, args.last + 1)]
+        rows = map_points(_row, points, args.jobs)
         if args.json:
             print(json.dumps(rows, indent=2, sort_keys=True))
         else:
@@ -84,21 +114,37 @@ def run(args):
         return 0
     if args.out_frac is None:
         raise ValueError("--out-frac is required unless --table")
-    result = design(_goal(args, args.out_frac))
-    if args.output:
-        result.config.save(args.output)
-    if args.json:
-        print(json.dumps(result.to_dict(), indent=2, sort_keys=True))
+    _check_synth(args)
+    goal = _goal(args, args.out_frac)
+    if args.synth:
+        row, config = _solve(goal, args.synth, args.workdir)
     else:
-        row = result.to_dict()
+        result = design(goal)
+        row, config = result.to_dict(), result.config
+    if args.output:
+        config.save(args.output)
+    if args.json:
+        print(json.dumps(row, indent=2, sort_keys=True))
+    else:
         print(f"proven max error {row['proven_max_error_ulp']:.6f} ulp over every input "
-              f"({result.bound.inputs} inputs; analytic bound {row['analytic_bound_ulp']:.3f})")
+              f"(analytic bound {row['analytic_bound_ulp']:.3f})")
         print(f"t frac {row['t_frac']}, squarings frac {row['square_fracs']}, "
               f"rounding {row['roundings']}")
         print(f"multipliers {' '.join(row['multipliers'])}, cost {row['cost']}")
         print(f"searched {row['searched']} candidates: {row['pruned_by_bound']} pruned by the "
               f"analytic bound, {row['rejected_by_witness']} rejected on witness inputs, "
               f"{row['enumerated']} enumerated")
+        for tried in row.get("synthesized_candidates", []):
+            r = tried["resources"]
+            print(f"synthesized t {tried['t_frac']} squarings {tried['square_fracs']}: "
+                  f"{r['luts']} LUTs, {r['carry']} carry, {r['ffs']} FFs, {r['dsps']} DSPs")
         if args.output:
             print(f"wrote {args.output}")
     return 0
+
+
+def _check_synth(args):
+    if args.synth < 0:
+        raise ValueError(f"--synth must be >= 0, not {args.synth}")
+    if args.synth and args.target is None:
+        raise ValueError("--synth needs --target")

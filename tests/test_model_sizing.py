@@ -111,3 +111,38 @@ def test_table_does_not_depend_on_jobs(capsys):
                  "--max-guard", "3", "--jobs", "2"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("out_frac") and len(lines) == 3
+
+
+def test_alternatives_are_proven_and_in_cost_order():
+    goal = SizingGoal(out_frac=5, **SMALL)
+    result = design(goal, alternatives=3)
+    chain = (result,) + result.alternatives
+    assert len(chain) == 3 and [r.cost for r in chain] == sorted(r.cost for r in chain)
+    assert all(r.bound.exhaustive and r.bound.max_ulp < 1.0 for r in chain)
+    assert result.config == design(goal).config
+
+
+def test_synthesized_choice_takes_the_fewest_dsps_then_luts_and_ffs(monkeypatch, tmp_path):
+    import fxshade.sim.design_synth as design_synth
+
+    class Fake:
+        def __init__(self, luts, ffs, dsps):
+            self.luts, self.carry, self.ffs, self.dsps = luts, 0, ffs, dsps
+    fakes = iter([Fake(10, 10, 5), Fake(50, 40, 4), Fake(30, 40, 4)])
+    monkeypatch.setattr(design_synth, "synthesize", lambda *args, **kwargs: next(fakes))
+    result = design(SizingGoal(out_frac=5, target="ecp5", **SMALL), alternatives=3)
+    choice = design_synth.choose_by_synthesis(result, "ecp5", str(tmp_path))
+    assert choice.resources == {"luts": 30, "carry": 0, "ffs": 40, "dsps": 4}
+    assert choice.result.config == result.alternatives[1].config
+    assert len(choice.tried) == 3
+
+
+@pytest.mark.slow
+def test_cli_synthesized_choice(tmp_path, capsys):
+    path = tmp_path / "c.json"
+    assert main(["design", "--out-frac", "6", "--n-bits", "5", "--max-guard", "4",
+                 "--target", "ecp5", "--synth", "2", "--workdir", str(tmp_path / "w"),
+                 "-o", str(path), "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert len(row["synthesized_candidates"]) == 2 and row["resources"]["dsps"] >= 1
+    assert DatapathConfig.load(path).out.fmt.frac_bits == 6
