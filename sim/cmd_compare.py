@@ -42,7 +42,7 @@ HELP = "compare the lobe unit with Lyon g=8/32, Schlick and exact pow: error, co
 DIVISION_CELLS = ("$div", "$mod", "$divfloor", "$modfloor", "$pow")
 
 #: Columns of the table, in order.
-COLUMNS = ("design", "description", "device", "max_abs_err", "rms_err", "max_err_lsb",
+COLUMNS = ("design", "description", "multipliers", "device", "max_abs_err", "rms_err", "max_err_lsb",
            "max_impl_err_lsb",
            "luts", "carry", "logic", "ffs", "logic_plus_ffs", "dsps", "latency_cycles",
            "fmax_mhz", "division_cells", "divider_modules", "divider_stages", "notes")
@@ -61,8 +61,9 @@ def add_arguments(parser):
                         help="ecp5: place designs with more DSP blocks than the device has on "
                              "this one instead (default 85k; 'none' to skip them)")
     parser.add_argument("--dsp", choices=["generic", "ecp5"], default="generic",
-                        help="multiplier mapping of the Schlick and pow units (default "
-                             "generic: inferred); the lone multiplier is always inferred")
+                        help="multiplier mapping of every design (default generic: inferred "
+                             "by Yosys; ecp5: MULT18X18D with its registers); the lone "
+                             "multiplier, the Fmax reference, is always inferred")
     parser.add_argument("--designs", nargs="+", choices=DESIGNS, default=list(DESIGNS),
                         metavar="NAME", help=f"a subset of {', '.join(DESIGNS)}")
     parser.add_argument("--no-synth", action="store_true",
@@ -236,9 +237,19 @@ def run(args):
         if name == "pow" and config.n.frac_bits:
             _progress("pow skipped: square and multiply needs an integer n")
             continue
-        design = build_design(name, config, dsp="generic" if name == "multiplier" else args.dsp)
-        row = {"design": name, "description": design.description,
-               "latency_cycles": design.latency_cycles, "notes": []}
+        dsp = "generic" if name == "multiplier" else args.dsp
+        notes = []
+        try:
+            design = build_design(name, config, dsp=dsp)
+        except ValueError as error:
+            if dsp == "generic":
+                raise
+            notes.append(f"{error}; built with generic multipliers")
+            _progress(f"{name}: {notes[-1]}")
+            design = build_design(name, config)
+            dsp = "generic"
+        row = {"design": name, "description": design.description, "multipliers": dsp,
+               "latency_cycles": design.latency_cycles, "notes": notes}
         if hasattr(design.config, "quotient_bits"):
             row["quotient_bits"] = design.config.quotient_bits
         metrics = error_metrics(design)

@@ -19,8 +19,8 @@ def add_arguments(parser):
                         help="the lobe unit (default), Lyon g = 8 or 32, Schlick, exact pow, or "
                              "a lone 18x18 multiplier; all at the configuration's formats")
     parser.add_argument("--dsp", choices=["generic", "ecp5"], default="generic",
-                        help="multiplier mapping of the baselines and the lone multiplier: "
-                             "inferred (generic) or MULT18X18D with its registers (ecp5)")
+                        help="multiplier mapping: inferred by Yosys (generic, default) or "
+                             "MULT18X18D with its internal registers (ecp5)")
     parser.add_argument("--device", help="ecp5: 12k, 25k (default), 45k, 85k; ice40: up5k "
                                          "(default), u4k, hx8k, ...; xilinx: xc7 (default), xcu")
     parser.add_argument("--package", help="nextpnr package (default CABGA256 on ECP5, sg48 "

@@ -6,12 +6,13 @@ the same cos, n and output formats, and a lone 18 x 18 multiplier between fabric
 the reference for Fmax.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 from fxshade.model import DatapathConfig, FixedFormat, Stage, blinn, evaluate, lyon, schlick
 from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schlick_evaluate
 
-__all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "LONE_MULTIPLIER_BITS"]
+__all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "lobe_with_multiplier",
+           "LONE_MULTIPLIER_BITS"]
 
 
 #: Names of the designs, in the order of reports.
@@ -55,6 +56,21 @@ def lyon_config(config, squarings):
     squares = tuple(config.squares[:squarings]) + \
         (config.squares[-1],) * max(0, squarings - config.squarings)
     return config.replace(t=t, squares=squares)
+
+
+def lobe_with_multiplier(config, dsp):
+    """``config`` whose pipeline maps its variable multiplications onto ``dsp``.
+
+    Raises
+    ------
+    ValueError
+        If the lobe unit's :class:`~fxshade.model.config.Pipeline` has no ``multiplier``
+        option.
+    """
+    if not any(f.name == "multiplier" for f in fields(config.pipeline)):
+        raise ValueError(f"the lobe unit's pipeline has no multiplier option: dsp={dsp!r} "
+                         f"applies to the baselines only here")
+    return config.replace(pipeline=replace(config.pipeline, multiplier=dsp))
 
 
 def _lone_multiplier(dsp):
@@ -102,9 +118,9 @@ def build_design(name, config=None, *, dsp="generic"):
     config : DatapathConfig, optional
         The lobe configuration whose cos, n and output formats every design shares.
     dsp : str
-        The :class:`~fxshade.hdl.dsp.Multiplier` target of the baselines' and the lone
-        multiplier's products, ``generic`` or ``ecp5``. The lobe unit takes its multipliers
-        from its own configuration.
+        The :class:`~fxshade.hdl.dsp.Multiplier` target of every design's variable
+        multiplications, ``generic`` (inferred by synthesis) or ``ecp5`` (MULT18X18D with its
+        registers). For the lobe units it sets ``config.pipeline.multiplier``.
 
     Raises
     ------
@@ -119,6 +135,8 @@ def build_design(name, config=None, *, dsp="generic"):
         raise ValueError(f"dsp must be 'generic' or 'ecp5', not {dsp!r}")
     if name in ("lobe", "lyon8", "lyon32"):
         from fxshade.hdl.export import verilog
+        if dsp != "generic":
+            config = lobe_with_multiplier(config, dsp)
         lobe = {"lobe": config, "lyon8": lyon_config(config, 3),
                 "lyon32": lyon_config(config, 5)}[name]
         top = {"lobe": "fxshade_lobe", "lyon8": "lyon_g8", "lyon32": "lyon_g32"}[name]

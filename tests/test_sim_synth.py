@@ -225,3 +225,27 @@ def test_ratios_and_outputs(tmp_path):
     markdown = (tmp_path / "compare.md").read_text()
     assert "met" in markdown and "a note" in markdown
     assert json.loads((tmp_path / "compare.json").read_text())["rows"][0]["design"] == "lobe"
+
+
+SMALL_FLAGS = ["--cos-frac", "6", "--n-bits", "4", "--internal-frac", "8", "--out-frac", "6"]
+
+
+def test_synth_command_yosys_only(capsys, tmp_path):
+    from fxshade.sim.cli import main
+    assert main(["synth", "--design", "pow", *SMALL_FLAGS, "--no-pnr", "--json",
+                 "--workdir", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["design"] == "pow" and data["fmax_mhz"] is None and data["dsps"] >= 1
+    assert (tmp_path / "yosys.log").exists()
+
+
+def test_compare_command_without_synthesis(capsys, tmp_path):
+    from fxshade.sim.cli import main
+    assert main(["compare", *SMALL_FLAGS, "--no-synth", "--designs", "lobe", "schlick",
+                 "-o", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "compare.json").read_text())
+    rows = {row["design"]: row for row in data["rows"]}
+    assert rows["lobe"]["division_ok"] and rows["schlick"]["division_ok"]
+    assert "Division checks: lobe pass, schlick pass" in capsys.readouterr().out
+    assert main(["compare", *SMALL_FLAGS, "--norm", "seed", "--no-synth", "-o",
+                 str(tmp_path)]) == 2
