@@ -193,3 +193,36 @@ def test_cli_writes_verilog_and_sidecar(tmp_path, capsys):
 def test_cli_rejects_a_non_verilog_output(tmp_path, capsys):
     assert cli.main(["verilog", "--cos-frac", "6", "-o", str(tmp_path / "unit.txt")]) == 2
     assert "must name a .v file" in capsys.readouterr().err
+
+
+_EQUIVALENCE_SCRIPT = """\
+read_rtlil design.il
+proc
+attrmap -remove init
+rename {name} gold
+design -stash gold
+read_verilog design.v
+proc
+rename {name} gate
+design -stash gate
+design -copy-from gold -as gold gold
+design -copy-from gate -as gate gate
+equiv_make gold gate equiv
+hierarchy -top equiv
+async2sync
+equiv_simple -seq 4
+equiv_induct -seq 4
+equiv_status -assert
+"""
+
+
+@pytest.mark.parametrize("name", ["narrow", "narrow-seed-norm"])
+def test_exported_verilog_is_equivalent_to_the_design(name):
+    """Yosys proves the clean-up (opt, wreduce, the equal-width techmap, ...) kept the logic:
+    the Verilog read back equals Amaranth's RTLIL, output for output and register for
+    register. (Deeper pipelines need more induction than this quick check gives; there the
+    Verilator co-simulation is the check.)"""
+    config = CONFIGS[name]
+    outputs = run_yosys(_EQUIVALENCE_SCRIPT.format(name="fxshade_lobe"),
+                        {"design.il": rtlil_text(config), "design.v": cached_text(name)})
+    assert "Equivalence successfully proven!" in outputs["yosys.log"]
