@@ -459,7 +459,7 @@ class _Harness:
     """
 
     def __init__(self, command, dtype, sizes):
-        self._command, self._dtype, self._sizes = command, np.dtype(dtype), list(sizes)
+        self._command, self._dtype, self._sizes = command, np.dtype(dtype), sizes
         self.returncode = None
         self.stderr = ""
 
@@ -615,11 +615,20 @@ def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, s
                              f"not of shape {n.shape}")
         from fxshade.model import check_codes
         n = check_codes(n, config.n, "n_codes")
-    rows_per_chunk = max(1, CHUNK_VECTORS // cos_count)
-    sizes = [min(rows_per_chunk, len(n) - row) * cos_count
-             for row in range(0, len(n), rows_per_chunk)]
-    cos_row = config.cos.codes()
     n_const = config.n_const is not None
+
+    def segments():
+        """The chunks in input order, as (first n index, rows, cos offset, cos codes)."""
+        if cos_count <= CHUNK_VECTORS:
+            rows = CHUNK_VECTORS // cos_count
+            for row in range(0, len(n), rows):
+                yield row, min(rows, len(n) - row), 0, cos_count
+        else:
+            # cos_count and CHUNK_VECTORS are powers of two: whole chunks tile a row.
+            for row in range(len(n)):
+                for offset in range(0, cos_count, CHUNK_VECTORS):
+                    yield row, 1, offset, CHUNK_VECTORS
+
     report = CosimReport(expected_vectors=int(cos_count * len(n)), build=build_)
     with tempfile.TemporaryDirectory(prefix="fxshade-cosim-") as tmp:
         n_file = Path(tmp) / "n.bin"
@@ -628,23 +637,23 @@ def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, s
                    *_options(build_, backpressure, gaps, seed)]
         start = time.perf_counter()
         threads = _model_threads()
-        first_row = 0
+        sizes = (rows * length for _, rows, _, length in segments())
         with _Harness(command, build_.y_dtype, sizes) as harness:
-            for got in harness.chunks():
+            for got, (first_row, rows, offset, length) in zip(harness.chunks(), segments()):
+                cos = np.arange(cos_lo + offset, cos_lo + offset + length, dtype=np.int64)
                 # A short chunk (the harness stopped) is compared up to its last whole row.
-                rows = len(got) // cos_count
-                expected = np.empty(rows * cos_count, dtype=np.int64)
+                rows = min(rows, len(got) // length)
+                expected = np.empty(rows * length, dtype=np.int64)
                 for row in range(rows):
                     n_row = None if n_const else n[first_row + row]
-                    expected[row * cos_count:(row + 1) * cos_count] = evaluate(
-                        cos_row, n_row, model_config, threads=threads)
+                    expected[row * length:(row + 1) * length] = evaluate(
+                        cos, n_row, model_config, threads=threads)
 
-                def inputs_at(i, first_row=first_row):
-                    n_code = config.n_const if n_const else int(n[first_row + i // cos_count])
-                    return int(cos_row[i % cos_count]), n_code
+                def inputs_at(i, first_row=first_row, cos=cos, length=length):
+                    n_code = config.n_const if n_const else int(n[first_row + i // length])
+                    return int(cos[i % length]), n_code
 
                 _compare(report, got[:len(expected)], expected, inputs_at, max_report)
-                first_row += rows
         _parse_status(report, harness.returncode, harness.stderr)
         report.seconds = time.perf_counter() - start
     return report

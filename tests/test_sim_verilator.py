@@ -75,6 +75,21 @@ def test_backpressure_and_gaps(builds):
     assert report.cycles > 1.5 * report.vectors
 
 
+def test_chunks_smaller_than_a_row(builds, monkeypatch):
+    """Wide cos formats are compared in chunks that split a row of cos codes; forced here
+    with a small chunk, the result is the same as with whole rows."""
+    config, other = CONFIGS["default"], CONFIGS["truncate"]
+    reports = []
+    for chunk in (1 << 20, 1 << 15):
+        monkeypatch.setattr(V, "CHUNK_VECTORS", chunk)
+        reports.append(V.cosim_exhaustive(config, n_codes=[2, 700], build=builds("default"),
+                                          model_config=other, max_report=4))
+    whole, split = reports
+    assert split.vectors == whole.vectors == 2 << 18
+    assert split.mismatches == whole.mismatches > 0
+    assert split.first_mismatches == whole.first_mismatches
+
+
 def test_random_vectors_with_backpressure(builds):
     for name in ("norm-seed", "n-const"):
         report = V.cosim_random(CONFIGS[name], 100_000, seed=3, backpressure=0.25, gaps=0.1,
