@@ -266,3 +266,52 @@ def test_baseline_verilog_export():
     assert "/work" not in text and "src" not in text
     with pytest.raises(ValueError, match="name"):
         verilog(PowUnit(pow_small()), "1bad")
+
+
+def _pipeline_has_multiplier_option():
+    from dataclasses import fields
+    from fxshade.model import Pipeline
+    return any(f.name == "multiplier" for f in fields(Pipeline))
+
+
+@pytest.mark.skipif(not _pipeline_has_multiplier_option(),
+                    reason="the lobe unit has no DSP multiplier option")
+@pytest.mark.parametrize("widths", [
+    dict(cos_frac=6, n_bits=4, internal_frac=8, out_frac=6),
+    dict(cos_frac=6, n_bits=4, internal_frac=20, out_frac=6, normalization="seed"),
+    dict(cos_frac=16, n_bits=10, internal_frac=22, out_frac=16),
+])
+@pytest.mark.parametrize("registers", ["every", "single"])
+def test_lobe_unit_with_ecp5_multipliers(widths, registers):
+    from fxshade.hdl.lobe import latency
+    from fxshade.model import Pipeline
+    config = DatapathConfig.from_widths(**widths, pipeline=Pipeline(registers=registers,
+                                                                   multiplier="ecp5"))
+    generic = config.replace(pipeline=Pipeline(registers=registers))
+    unit = LobeUnit(config, behavioural_dsp=True)
+    assert unit.latency == latency(config) > latency(generic)
+    rng = random.Random(7)
+    samples = corners(config.cos, config.n) + [
+        (rng.randint(config.cos.min_code, config.cos.max_code),
+         rng.randint(0, config.n.max_code)) for _ in range(60)]
+    outputs, latencies = stream_run(unit, samples)
+    cos = np.array([c for c, _ in samples])
+    n = np.array([k for _, k in samples])
+    assert outputs == evaluate(cos, n, config).tolist()
+    assert set(latencies) == {unit.latency}
+
+
+@pytest.mark.skipif(not _pipeline_has_multiplier_option(),
+                    reason="the lobe unit has no DSP multiplier option")
+def test_lobe_verilog_instantiates_mult18x18d_with_registers():
+    from fxshade.hdl.export import verilog as lobe_verilog
+    from fxshade.model import Pipeline
+    config = DatapathConfig.from_widths(t_frac=17, internal_frac=17,
+                                        pipeline=Pipeline(multiplier="ecp5"))
+    text, sidecar = lobe_verilog(config, "lobe_dsp")
+    assert text.count("MULT18X18D ") == 5
+    for register in ("REG_INPUTA_CLK", "REG_INPUTB_CLK", "REG_PIPELINE_CLK", "REG_OUTPUT_CLK"):
+        assert f'.{register}("CLK0")' in text
+    assert sidecar["latency_cycles"] == LobeUnit(config).latency
+    generic, _ = lobe_verilog(config.replace(pipeline=Pipeline()), "lobe")
+    assert "MULT18X18D" not in generic
