@@ -247,15 +247,19 @@ class SchlickUnit(wiring.Component):
         columns = _Columns(m, en, self._target, self._behavioural)
 
         c = _clamp_cos(self.input.payload.cos, config.cos)
+        n = self.input.payload.n
         live = columns.register({"c": c, "d": _narrow(config.cos.one - c,
                                                      config.cos.frac_bits + 1),
-                                 "n": self.input.payload.n}, "clamp")
-        live, product = columns.multiply({"c": live["c"]}, live["d"], live["n"], "mul_nd")
+                                 "n": n,
+                                 # den = 0 only at c = 0, n = 0, where num = 0: den = 1 there
+                                 # gives the model's q = 0. Detected here, off the adder's path.
+                                 "zero": (c == 0) & (n == 0)}, "clamp")
+        live, product = columns.multiply({"c": live["c"], "zero": live["zero"]}, live["d"],
+                                         live["n"], "mul_nd")
         den = _narrow(product + (live["c"] << config.n.frac_bits), den_bits)
         live = columns.register({
             "num": _narrow(live["c"] << config.n.frac_bits, den_bits),
-            # den = 0 only at c = 0, n = 0, where num = 0: den = 1 gives the model's q = 0.
-            "den": den | (den == 0),
+            "den": den | live["zero"],
         }, "den")
 
         m.submodules.divider = divider = PipelinedDivider(den_bits, config.quotient_bits)
