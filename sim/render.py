@@ -35,11 +35,12 @@ def sphere_normals(size):
 
 def closeup_normals(size, n):
     """Normals of a square window around the highlight's centre (``N = H``), scaled to the
-    lobe: its half-width is the angle at which the seed lobe ends, ``acos(1 - 16/n)``,
-    times 1.25 (at most the whole sphere)."""
+    lobe: its half-width is 1.25 times the sine of the angle at which the seed lobe ends,
+    ``acos(1 - 16/n)``, and the whole sphere when that angle reaches 90 degrees."""
     if not n > 0:
         raise ValueError(f"n must be > 0, not {n!r}")
-    half = min(1.0, 1.25 * np.sin(np.arccos(max(-1.0, 1.0 - 16.0 / n))))
+    end = np.arccos(max(-1.0, 1.0 - 16.0 / n))
+    half = 1.0 if end >= np.pi / 2 else min(1.0, 1.25 * np.sin(end))
     axis = (np.arange(size) + 0.5) / size * 2.0 - 1.0
     x, y = np.meshgrid(_HALF[0] + half * axis, _HALF[1] - half * axis)
     return _normals(x, y)

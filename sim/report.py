@@ -167,6 +167,7 @@ def _write_json(path, data):
 
 
 def _figure(width=7.5, height=4.2):
+    # Margins are set by hand: tight_layout on log axes costs seconds per figure.
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -220,7 +221,7 @@ def _plot_sweep(rows, plots):
         ax.legend(fontsize=7)
     axes[1, 0].set_xlabel("cos fraction bits")
     axes[1, 1].set_xlabel("internal (squaring) fraction bits")
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.95, hspace=0.3, wspace=0.2)
     images["sweep.png"] = _save(fig, os.path.join(plots, "sweep.png"))
     return images
 
@@ -246,7 +247,7 @@ def _plot_lobes(rows, plots):
         for ax in axes[:, j]:
             ax.grid(True, lw=0.3)
             ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.96, hspace=0.35, wspace=0.25)
     return {"lobes.png": _save(fig, os.path.join(plots, "lobes.png"))}
 
 
@@ -275,7 +276,7 @@ def _plot_energy(rows, findings, plots):
     for ax in axes:
         ax.grid(True, which="both", lw=0.3)
         ax.legend(fontsize=6)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.92, wspace=0.2)
     return {"energy.png": _save(fig, os.path.join(plots, "energy.png"))}
 
 
@@ -294,7 +295,7 @@ def _plot_opcounts(rows, plots):
     ax.set_ylabel("operations per evaluation")
     ax.set_title("operation counts (divisions and transcendentals are the expensive ones)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.22, top=0.9)
     return {"opcounts.png": _save(fig, os.path.join(plots, "opcounts.png"))}
 
 
@@ -325,7 +326,7 @@ def _plot_renders(config, size, plots):
             ax.set_xticks([])
             ax.set_yticks([])
         fig.suptitle(f"specular exponent n = {n}")
-        fig.tight_layout()
+        fig.subplots_adjust(left=0.01, right=0.95, bottom=0.02, top=0.88, hspace=0.2, wspace=0.35)
         name = f"render_n{n}.png"
         images[name] = _save(fig, os.path.join(plots, name))
     return images, stats
