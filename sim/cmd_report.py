@@ -13,6 +13,9 @@ def add_arguments(parser):
                         help="directory to write into (created if needed)")
     parser.add_argument("--quick", action="store_true",
                         help="a reduced sweep and fewer exponents (about 30 s)")
+    parser.add_argument("--grid", action="store_true",
+                        help="sweep every combination of the widths, not two axes (the full "
+                             "grid is 782 points: many minutes)")
     parser.add_argument("--no-progress", action="store_true",
                         help="do not draw the progress bar on stderr")
     add_config_arguments(parser)
@@ -21,7 +24,7 @@ def add_arguments(parser):
 def run(args):
     from .report import ReportPlan, build_report
     config = config_from_args(args)
-    build_report(args.output, plan=ReportPlan(quick=args.quick), config=config,
+    build_report(args.output, plan=ReportPlan(quick=args.quick, grid=args.grid), config=config,
                  progress=not args.no_progress)
     print(os.path.join(args.output, "report.html"))
     return 0

@@ -21,8 +21,8 @@ from fxshade.model import OPERATION_COUNTS, DatapathConfig, blinn, evaluate, sch
 from fxshade.model.energy import LOBES, energy_findings, quadrature_error, reflectance
 from fxshade.model.metrics import APPROXIMATIONS, approximation_error, quantization_error
 from . import render
-from .sweep import (ENERGY_EXPONENTS, ENERGY_INCIDENCES, SWEEP_EXPONENTS, Progress,
-                    axis_points, run_sweep)
+from .sweep import (COS_FRAC_RANGE, ENERGY_EXPONENTS, ENERGY_INCIDENCES, INTERNAL_FRAC_RANGE,
+                    SWEEP_EXPONENTS, Progress, axis_points, grid_points, run_sweep)
 
 __all__ = ["ReportPlan", "compute_tables", "build_report", "RENDER_EXPONENTS"]
 
@@ -38,16 +38,26 @@ class ReportPlan:
     """How much work the report does.
 
     ``quick`` runs a reduced sweep (a few widths per axis), fewer exponents and smaller
-    images; the default runs the two full sweep axes (cos bits 8 to 24, internal bits 10 to
-    32, both roundings).
+    images; the default runs the two full sweep axes (cos bits 8 to 24 at 24 internal bits,
+    internal bits 10 to 32 at 16 cos bits, both roundings). ``grid`` sweeps every
+    combination of the axes' widths instead (782 points for the full axes: many minutes).
     """
     quick: bool = False
+    grid: bool = False
+
+    def axes(self):
+        """The widths of each axis and where the other axis is held: ``(cos, internal,
+        cos held, internal held)``."""
+        if self.quick:
+            return (8, 10, 12, 14, 16), (10, 13, 16, 19, 22), 12, 22
+        return COS_FRAC_RANGE, INTERNAL_FRAC_RANGE, 16, 24
 
     def sweep_points(self):
-        if self.quick:
-            return axis_points(cos_fracs=(8, 10, 12, 14, 16), internal_fracs=(10, 13, 16, 19, 22),
-                               fixed_cos_frac=12, fixed_internal=22)
-        return axis_points()
+        cos_fracs, internal_fracs, cos_held, internal_held = self.axes()
+        if self.grid:
+            return grid_points(cos_fracs, internal_fracs)
+        return axis_points(cos_fracs, internal_fracs, fixed_cos_frac=cos_held,
+                           fixed_internal=internal_held)
 
     def metric_exponents(self):
         """Exponents of the approximation tables: 1 to 100, then every fifth to 1000."""
@@ -127,7 +137,7 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True):
     """
     config = DatapathConfig() if config is None else config
     bar = Progress(4, "report", enabled=progress)
-    tables = {"config": config.to_dict(), "quick": plan.quick}
+    tables = {"config": config.to_dict(), "quick": plan.quick, "grid": plan.grid}
     tables["quantization"] = quantization_error(config).to_dict()
     tables["approximation"] = _approximation_rows(config, plan.metric_exponents(),
                                                   plan.metric_cos_codes())
@@ -186,14 +196,10 @@ def _save(fig, path):
     return data
 
 
-def _plot_sweep(rows, plots):
+def _plot_sweep(rows, plots, cos_fixed, int_fixed):
     images = {}
     fig = _figure(10, 7.5)
     axes = fig.subplots(2, 2)
-    cos_fixed = max(set(r["cos_frac"] for r in rows), key=lambda v: sum(
-        r["cos_frac"] == v for r in rows))
-    int_fixed = max(set(r["internal_frac"] for r in rows), key=lambda v: sum(
-        r["internal_frac"] == v for r in rows))
     for rounding, color in (("truncate", "C0"), ("nearest", "C2")):
         along_cos = sorted((r for r in rows if r["internal_frac"] == int_fixed
                             and r["rounding"] == rounding), key=lambda r: r["cos_frac"])
@@ -224,6 +230,45 @@ def _plot_sweep(rows, plots):
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.95, hspace=0.3, wspace=0.2)
     images["sweep.png"] = _save(fig, os.path.join(plots, "sweep.png"))
     return images
+
+
+def _plot_sweep_grid(rows, plots):
+    """Heatmaps over the whole grid of the largest quantization error and of the largest
+    energy deviation, one column per rounding."""
+    cos_fracs = sorted({r["cos_frac"] for r in rows})
+    internal_fracs = sorted({r["internal_frac"] for r in rows})
+
+    def edges(values):
+        step = (values[-1] - values[0]) / (len(values) - 1) if len(values) > 1 else 1
+        return values[0] - step / 2, values[-1] + step / 2
+
+    fig = _figure(10, 8)
+    axes = fig.subplots(2, 2)
+    for column, rounding in enumerate(("truncate", "nearest")):
+        for row, (key, label) in enumerate((("max_ulp", "log10 max ulp"),
+                                            ("energy_max_deviation",
+                                             "log10 max |R_fixed - R|"))):
+            ax = axes[row, column]
+            grid = np.full((len(cos_fracs), len(internal_fracs)), np.nan)
+            for r in rows:
+                if r["rounding"] == rounding:
+                    grid[cos_fracs.index(r["cos_frac"]),
+                         internal_fracs.index(r["internal_frac"])] = np.log10(
+                             max(r[key], 1e-12))
+            im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis",
+                           extent=(*edges(internal_fracs), *edges(cos_fracs)))
+            faithful = [(r["internal_frac"], r["cos_frac"]) for r in rows
+                        if r["rounding"] == rounding and r["faithful"]]
+            if row == 0 and faithful:
+                ax.plot(*zip(*faithful), "w.", ms=3, label="faithful (< 1 ulp)")
+                ax.legend(fontsize=7, loc="upper left")
+            fig.colorbar(im, ax=ax, label=label)
+            ax.set_title(f"{label}, {rounding}")
+            ax.set_xlabel("internal (squaring) fraction bits")
+            ax.set_ylabel("cos fraction bits")
+    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.07, top=0.95, hspace=0.3,
+                        wspace=0.25)
+    return {"sweep_grid.png": _save(fig, os.path.join(plots, "sweep_grid.png"))}
 
 
 def _plot_lobes(rows, plots):
@@ -394,7 +439,8 @@ def _html(tables, images, render_stats):
              "<h1>fxshade report</h1>",
              "<p>Configuration (JSON):</p><pre>"
              f"{html.escape(json.dumps(tables['config'], sort_keys=True))}</pre>",
-             f"<p>Plan: {'quick' if tables['quick'] else 'full'}.</p>",
+             f"<p>Plan: {'quick' if tables['quick'] else 'full'}"
+             f"{', whole grid' if tables['grid'] else ''}.</p>",
              "<h2>Error of the configuration</h2>",
              "<h3>Quantization against the exact seed function</h3>",
              _table([q], ["max_ulp", "mean_ulp", "faithful", "worst_cos_code", "worst_n_code",
@@ -446,6 +492,7 @@ def _html(tables, images, render_stats):
              f"{html.escape(str(ENERGY_EXPONENTS))} at theta_L = "
              f"{', '.join(f'{t:g}' for t in ENERGY_INCIDENCES)} degrees.</p>",
              _img(images, "sweep.png"),
+             _img(images, "sweep_grid.png") if "sweep_grid.png" in images else "",
              _table(tables["sweep"], ["cos_frac", "internal_frac", "rounding", "max_ulp",
                                       "mean_ulp", "faithful", "quant_exhaustive", "max_abs",
                                       "rms", "max_rel_core50", "max_rel_core10",
@@ -485,7 +532,10 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True):
     os.makedirs(plots, exist_ok=True)
     tables = compute_tables(plan, config, progress)
     images = {}
-    images.update(_plot_sweep(tables["sweep"], plots))
+    _, _, cos_held, internal_held = plan.axes()
+    images.update(_plot_sweep(tables["sweep"], plots, cos_held, internal_held))
+    if plan.grid:
+        images.update(_plot_sweep_grid(tables["sweep"], plots))
     images.update(_plot_lobes(tables["lobes"], plots))
     images.update(_plot_energy(tables["energy"], tables["energy_findings"], plots))
     images.update(_plot_opcounts(tables["opcounts"], plots))

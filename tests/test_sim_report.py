@@ -144,3 +144,16 @@ def test_energy_command_table_and_errors(capsys):
     assert "--n values must lie in [1, 1000]" in capsys.readouterr().err
     assert main(["energy", "--incidence", "90"]) == 2
     assert main(["energy", "--n", "1.5"]) == 2
+
+
+def test_grid_plan_and_heatmap(tmp_path):
+    plan = ReportPlan(quick=True, grid=True)
+    points = plan.sweep_points()
+    assert len(points) == 5 * 5 * 2
+    assert len(ReportPlan(grid=True).sweep_points()) == 782
+    from fxshade.sim.report import _plot_sweep_grid
+    rows = [{"cos_frac": p.cos_frac, "internal_frac": p.internal_frac, "rounding": p.rounding,
+             "max_ulp": 2.0 ** (20 - p.internal_frac), "faithful": p.internal_frac > 20,
+             "energy_max_deviation": 2.0 ** -p.cos_frac} for p in points]
+    image = _plot_sweep_grid(rows, str(tmp_path))["sweep_grid.png"]
+    assert image.startswith(b"\x89PNG") and (tmp_path / "sweep_grid.png").read_bytes() == image
