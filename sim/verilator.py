@@ -270,6 +270,23 @@ def build_key(verilog_text, sidecar):
     return hashlib.sha256(material.encode()).hexdigest()[:24]
 
 
+def _compile(folder, top, macros, runtime, env, log):
+    """Verilate ``folder/design.v`` with the harness into ``folder/obj`` and compile it,
+    reusing the runtime objects in ``runtime`` if there are; return whether it did."""
+    cflags = " ".join(f"-D{name}={value}" for name, value in macros.items())
+    verilator = str(verilator_root() / "bin" / "verilator")
+    _run_logged([verilator, *VERILATOR_FLAGS, "--top-module", top, "--Mdir", "obj",
+                 "-CFLAGS", cflags, "design.v", "cosim_harness.cpp"], folder, env, log)
+    have_runtime = all((runtime / name).is_file() for name in RUNTIME_OBJECTS)
+    if have_runtime:
+        # Copied after Verilator wrote the makefile, so newer than it: make keeps them.
+        for name in RUNTIME_OBJECTS:
+            shutil.copyfile(runtime / name, folder / "obj" / name)
+    _run_logged(["make", "-s", "-C", "obj", "-f", "Vdut.mk", f"-j{os.cpu_count() or 1}",
+                 *MAKE_FLAGS], folder, env, log)
+    return have_runtime
+
+
 def build(verilog_text, sidecar, *, cache_dir=None):
     """Compile ``verilog_text`` with the co-simulation harness, or find it in the cache.
 
@@ -313,19 +330,19 @@ def build(verilog_text, sidecar, *, cache_dir=None):
     try:
         (tmp / "design.v").write_text(verilog_text, encoding="utf-8")
         shutil.copyfile(_HARNESS, tmp / "cosim_harness.cpp")
-        cflags = " ".join(f"-D{name}={value}" for name, value in _macros(sidecar).items())
-        verilator = str(verilator_root() / "bin" / "verilator")
-        _run_logged([verilator, *VERILATOR_FLAGS, "--top-module", sidecar["top"],
-                     "--Mdir", "obj", "-CFLAGS", cflags, "design.v", "cosim_harness.cpp"],
-                    tmp, env, log)
+        macros = _macros(sidecar)
+        try:
+            have_runtime = _compile(tmp, sidecar["top"], macros, runtime, env, log)
+        except VerilatorError as error:
+            # The harness calls the design's internal evaluation function by its name in the
+            # Verilator version it was written for; another version may name it otherwise.
+            if "___eval" not in str(error):
+                raise
+            shutil.rmtree(tmp / "obj", ignore_errors=True)
+            log.append("retrying with the public eval()\n")
+            have_runtime = _compile(tmp, sidecar["top"], {**macros, "COSIM_PUBLIC_EVAL": 1},
+                                    runtime, env, log)
         obj = tmp / "obj"
-        have_runtime = all((runtime / name).is_file() for name in RUNTIME_OBJECTS)
-        if have_runtime:
-            # Copied after Verilator wrote the makefile, so newer than it: make keeps them.
-            for name in RUNTIME_OBJECTS:
-                shutil.copyfile(runtime / name, obj / name)
-        _run_logged(["make", "-s", "-C", "obj", "-f", "Vdut.mk", f"-j{os.cpu_count() or 1}",
-                     *MAKE_FLAGS], tmp, env, log)
         if not have_runtime:
             runtime_tmp = Path(tempfile.mkdtemp(prefix="runtime.", suffix=".tmp", dir=root))
             for name in RUNTIME_OBJECTS:
