@@ -84,7 +84,10 @@ _ATTRIBUTES = "-remove generator -remove top -remove src -remove amaranth.hierar
               "-remove amaranth.decoding"
 _YOSYS_SCRIPT = f"""\
 read_rtlil design.il
+read_verilog -lib +/ecp5/cells_bb.v
+hierarchy -auto-top
 proc
+flatten
 opt -purge
 wreduce
 splitcells
@@ -230,11 +233,13 @@ def verilog(config=None, name="fxshade_lobe"):
     -------
     verilog_text : str
         One flat module ``name`` with the ports of :data:`PORT_ROLES` (without ``in_n`` when
-        the configuration fixes ``n_const``). ``clk`` is the rising-edge clock; ``rst`` is
+        the configuration fixes ``n_const``). With ``config.pipeline.multiplier == "ecp5"`` it
+        instantiates Lattice's MULT18X18D primitive, for synthesis (simulating it needs a
+        model of that primitive). ``clk`` is the rising-edge clock; ``rst`` is
         synchronous and active high and must be asserted for a clock before the first sample
         (registers have no initial values). ``in_*`` and ``out_*`` are the input and output
         streams: a sample moves on a rising edge where valid and ready are both high.
-        For a configuration whose output does not depend on an input (``n_const = 0``, or a
+        For the generic multiplier and a configuration whose output does not depend on an input (``n_const = 0``, or a
         ``1/B`` that rounds to the code 0), Verilator's lint reports that input, or the dead
         registers, as unused.
     sidecar : dict

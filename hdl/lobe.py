@@ -11,9 +11,10 @@ from amaranth.lib.wiring import In, Out
 from fxshade.model.config import DatapathConfig
 
 from .constmul import constant_multiply
+from .dsp import Multiplier, multiplier_latency
 from .fixed import narrow, requantize, shape_of
 
-__all__ = ["LobeUnit", "multiplications", "latency"]
+__all__ = ["LobeUnit", "multiplications", "variable_multiplications", "latency"]
 
 
 def multiplications(config):
@@ -21,17 +22,41 @@ def multiplications(config):
     return 1 + config.squarings + 2 * int(config.normalization.enabled)
 
 
+def variable_multiplications(config):
+    """``{name: (a_width, b_width)}`` of the multiplications of two variables.
+
+    ``d * n`` and ``y * (n + A)`` multiply variables only with a run-time n; the squarings
+    always do. These are the ones :class:`~fxshade.model.config.Pipeline`'s ``multiplier``
+    maps onto DSP blocks.
+    """
+    operands = {}
+    if config.n_const is None:
+        operands["mul_n"] = (config.d_format.word_bits, config.n.word_bits)
+    for index in range(config.squarings):
+        width = config.square_input_format(index).word_bits
+        operands[f"mul_square{index}"] = (width, width)
+    if config.normalization.enabled and config.n_const is None:
+        operands["mul_factor"] = (config.squares[-1].fmt.word_bits,
+                                  config.factor_format.word_bits)
+    return operands
+
+
 def latency(config):
     """Clock edges from the acceptance of a sample to its output, without stalls.
 
     One register column after the clamp and after every multiplication with
     ``registers="every"``, or the output register alone with ``"single"``; plus
-    ``mul_input_regs + mul_output_regs`` columns around every multiplication.
+    ``mul_input_regs + mul_output_regs`` columns around every multiplication, plus the latency
+    of the DSP multipliers with ``multiplier="ecp5"``.
     """
     pipeline = config.pipeline
     count = multiplications(config)
     columns = 1 + count if pipeline.registers == "every" else 1
-    return columns + (pipeline.mul_input_regs + pipeline.mul_output_regs) * count
+    columns += (pipeline.mul_input_regs + pipeline.mul_output_regs) * count
+    if pipeline.multiplier != "generic":
+        columns += sum(multiplier_latency(a_width, b_width, pipeline.multiplier)
+                       for a_width, b_width in variable_multiplications(config).values())
+    return columns
 
 
 class LobeUnit(wiring.Component):
@@ -61,6 +86,9 @@ class LobeUnit(wiring.Component):
     ----------
     config : DatapathConfig, optional
         Defaults to ``DatapathConfig()``.
+    behavioural_dsp : bool
+        With ``config.pipeline.multiplier == "ecp5"``: build the DSP multipliers' register
+        structure from Amaranth arithmetic instead of MULT18X18D instances, for simulation.
 
     Attributes
     ----------
@@ -79,12 +107,13 @@ class LobeUnit(wiring.Component):
         ``fxshade.model.evaluate(cos, n, config)``.
     """
 
-    def __init__(self, config=None):
+    def __init__(self, config=None, *, behavioural_dsp=False):
         if config is None:
             config = DatapathConfig()
         elif not isinstance(config, DatapathConfig):
             raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
         self._config = config
+        self._behavioural_dsp = bool(behavioural_dsp)
         fields = {"cos": shape_of(config.cos)}
         if config.n_const is None:
             fields["n"] = shape_of(config.n)
@@ -146,11 +175,33 @@ class LobeUnit(wiring.Component):
             columns += 1
             return registered
 
-        def multiply(values, name, product):
-            # `product(values)` -> the live values after the multiplication named `name`.
+        variable = variable_multiplications(config)
+
+        def multiply(values, name, product, key):
+            # `product(values, times)` -> the live values after the multiplication `name`,
+            # whose result is `key`; `times(a, b)` multiplies two variables.
             for index in range(pipeline.mul_input_regs):
                 values = register(values, f"{name}_in{index}")
-            values = product(dict(values))
+            dsp_latency = 0
+
+            def times(a, b):
+                nonlocal dsp_latency
+                assert (len(a), len(b)) == variable[name], (name, len(a), len(b))
+                if pipeline.multiplier == "generic":
+                    return a * b
+                multiplier = Multiplier(len(a), len(b), target=pipeline.multiplier,
+                                        behavioural=self._behavioural_dsp)
+                m.submodules[name] = multiplier
+                m.d.comb += [multiplier.en.eq(~stall), multiplier.a.eq(a), multiplier.b.eq(b)]
+                dsp_latency = multiplier.latency
+                return multiplier.p
+            values = product(dict(values), times)
+            if dsp_latency:
+                # The other live values and the valid bit wait alongside the DSP's registers.
+                result = values.pop(key)
+                for index in range(dsp_latency):
+                    values = register(values, f"{name}_dsp{index}")
+                values[key] = result
             for index in range(pipeline.mul_output_regs):
                 values = register(values, f"{name}_out{index}")
             return values
@@ -168,15 +219,15 @@ class LobeUnit(wiring.Component):
             live = register(live, "clamp")
 
         # m = d * n, exact.
-        def multiply_n(values):
+        def multiply_n(values, times):
             d = values.pop("d")
             if n_const is None:
-                product = d * values["n"]
+                product = times(d, values["n"])
             else:
                 product = constant_multiply(d, n_const)
             values["m"] = narrow(product, config.m_format.word_bits)
             return values
-        live = multiply(live, "mul_n", multiply_n)
+        live = multiply(live, "mul_n", multiply_n, "m")
 
         # t = 1 - min(m, 1.0), reading m's code at t_full's fraction bits (that is m / g).
         m_code = live.pop("m")
@@ -197,12 +248,12 @@ class LobeUnit(wiring.Component):
             if every:
                 live = register(live, "t" if index == 0 else f"square{index - 1}")
 
-            def square(values, index=index):
+            def square(values, times, index=index):
                 x = values.pop("s")
-                values["square_full"] = narrow(x * x,
+                values["square_full"] = narrow(times(x, x),
                                                config.square_product_format(index).word_bits)
                 return values
-            live = multiply(live, f"mul_square{index}", square)
+            live = multiply(live, f"mul_square{index}", square, "square_full")
             live["s"] = requantize(m, live.pop("square_full"),
                                    config.square_product_format(index).frac_bits, stage.fmt,
                                    stage.rounding, name=f"square{index}")
@@ -214,22 +265,22 @@ class LobeUnit(wiring.Component):
             if every:
                 live = register(live, f"square{config.squarings - 1}")
 
-            def multiply_factor(values):
+            def multiply_factor(values, times):
                 y = values.pop("s")
                 if n_const is None:
-                    values["y_factor"] = y * values.pop("factor")
+                    values["y_factor"] = times(y, values.pop("factor"))
                 else:
                     values["y_factor"] = constant_multiply(y, n_const + config.a_code)
                 return values
-            live = multiply(live, "mul_factor", multiply_factor)
+            live = multiply(live, "mul_factor", multiply_factor, "y_factor")
             if every:
                 live = register(live, "factor")
 
-            def multiply_recip(values):
+            def multiply_recip(values, times):
                 y_recip = constant_multiply(values.pop("y_factor"), norm.recip_code)
                 values["s"] = narrow(y_recip, config.y_full_format.word_bits)
                 return values
-            live = multiply(live, "mul_recip", multiply_recip)
+            live = multiply(live, "mul_recip", multiply_recip, "s")
             frac = config.y_full_format.frac_bits
 
         y = requantize(m, live.pop("s"), frac, config.out.fmt, config.out.rounding, name="y")

@@ -157,20 +157,30 @@ class Pipeline:
         multiplier (and after the input clamp).
     mul_input_regs, mul_output_regs : int
         Extra register stages before and after each multiplier, for Fmax; 0 to 4 each.
+    multiplier : str
+        How the multiplications of two variables (``d * n``, the squarings, ``y * (n + A)``)
+        are built: ``"generic"``, ``a * b`` that synthesis maps as it likes; ``"ecp5"``,
+        MULT18X18D blocks with their internal registers (:class:`fxshade.hdl.dsp.Multiplier`),
+        whose latency adds to the unit's.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
     and ``* 1/B``; those by constants (``n_const``, ``1/B``) are shifts and adds but count
     alike. With ``M`` multipliers the latency is ``(1 + M if "every" else 1)
-    + (mul_input_regs + mul_output_regs) * M`` cycles (:func:`fxshade.hdl.lobe.latency`).
+    + (mul_input_regs + mul_output_regs) * M`` cycles, plus the DSP latency of each
+    multiplication of two variables with ``"ecp5"`` (:func:`fxshade.hdl.lobe.latency`).
     """
     registers: str = "every"
     mul_input_regs: int = 0
     mul_output_regs: int = 0
+    multiplier: str = "generic"
 
     def __post_init__(self):
         if self.registers not in ("single", "every"):
             raise ValueError(f"pipeline.registers must be 'single' or 'every', "
                              f"not {self.registers!r}")
+        if self.multiplier not in ("generic", "ecp5"):
+            raise ValueError(f"pipeline.multiplier must be 'generic' or 'ecp5', "
+                             f"not {self.multiplier!r}")
         for name in ("mul_input_regs", "mul_output_regs"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value <= 4:

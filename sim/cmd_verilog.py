@@ -21,14 +21,17 @@ def add_arguments(parser):
                        help="extra registers before each multiplication (0 to 4)")
     group.add_argument("--mul-output-regs", type=int, metavar="R",
                        help="extra registers after each multiplication (0 to 4)")
+    group.add_argument("--multiplier", choices=["generic", "ecp5"],
+                       help="multiplications of two variables as inferred a * b (generic) or "
+                            "as ECP5 MULT18X18D blocks with their registers")
     add_config_arguments(parser)
 
 
 def run(args):
     from fxshade.hdl.export import verilog
     config = config_from_args(args)
-    changes = {name: getattr(args, name) for name in ("registers", "mul_input_regs",
-                                                     "mul_output_regs")
+    changes = {name: getattr(args, name)
+               for name in ("registers", "mul_input_regs", "mul_output_regs", "multiplier")
                if getattr(args, name) is not None}
     if changes:
         config = config.replace(pipeline=Pipeline(**{**config.pipeline.to_dict(), **changes}))

@@ -110,6 +110,19 @@ def test_netlist_has_no_division(name):
     assert cells.get("$mul", 0) == expected, cells
 
 
+def test_ecp5_multipliers_are_dsp_instances_in_one_flat_module():
+    config = small_config(normalization="seed", recip_frac_bits=12,
+                          pipeline=Pipeline(multiplier="ecp5"))
+    text, sidecar = verilog(config)
+    assert re.findall(r"^module (\S+?)\(", text, re.M) == ["fxshade_lobe"]
+    # d * n, the 4 squarings and y * (n + A): one 18 x 18 tile each at these widths.
+    assert len(re.findall(r"^\s*MULT18X18D #\(", text, re.M)) == 6
+    assert sidecar["latency_cycles"] == latency(config) == 8 + 6 * 4
+    assert sidecar["config"]["pipeline"]["multiplier"] == "ecp5"
+    cells = netlist_cells(config)
+    assert "$mul" not in cells and cells["MULT18X18D"] == 6, cells
+
+
 def test_sidecar():
     config = CONFIGS["narrow-seed-norm"]
     text, sidecar = verilog(config, name="my_lobe")
@@ -188,7 +201,7 @@ def test_cli_writes_verilog_and_sidecar(tmp_path, capsys):
     out.parent.mkdir()
     code = cli.main(["verilog", "--cos-frac", "6", "--n-bits", "4", "--internal-frac", "8",
                      "--out-frac", "6", "--n-const", "11", "--registers", "single",
-                     "--mul-output-regs", "1", "-o", str(out)])
+                     "--mul-output-regs", "1", "--multiplier", "generic", "-o", str(out)])
     assert code == 0
     assert "latency 6 cycles" in capsys.readouterr().out
     sidecar_text = (tmp_path / "out" / "unit.json").read_text()

@@ -116,7 +116,7 @@ def random_inputs(config, count, rng):
 
 
 def run_stream(config, samples, *, rng, gap_probability=0.0, stall_probability=0.0,
-               extra_cycles=None):
+               extra_cycles=None, behavioural_dsp=False):
     """Push ``samples`` through a :class:`LobeUnit` with random input gaps and output stalls.
 
     Returns
@@ -126,7 +126,7 @@ def run_stream(config, samples, *, rng, gap_probability=0.0, stall_probability=0
         cycles of each input and output transfer; ``"stalls"``: the cycles with a stalled
         output; ``"unit"``: the unit.
     """
-    unit = LobeUnit(config)
+    unit = LobeUnit(config, behavioural_dsp=behavioural_dsp)
     sim = Simulator(unit)
     sim.add_clock(1e-6)
     record = {"outputs": [], "accepted": [], "delivered": [], "stalls": [], "unit": unit}
@@ -229,6 +229,22 @@ def test_spread_with_backpressure(name):
     check_stream(config, samples, record)
 
 
+@pytest.mark.parametrize("name", ["default-narrow", "single-mul-regs", "n-const",
+                                  "seed-norm", "k6"])
+def test_ecp5_multipliers_with_backpressure(name):
+    """MULT18X18D multipliers (their behavioural model) keep the unit bit-exact; their
+    latency adds to the unit's."""
+    changes = dict(SPREAD[name])
+    pipeline = changes.pop("pipeline", Pipeline())
+    config = small_config(pipeline=Pipeline(pipeline.registers, pipeline.mul_input_regs,
+                                            pipeline.mul_output_regs, "ecp5"), **changes)
+    rng = np.random.default_rng(sum(map(ord, name)) + 1)
+    samples = corner_inputs(config) + random_inputs(config, 60, rng)
+    record = run_stream(config, samples, rng=rng, gap_probability=0.3, stall_probability=0.3,
+                        behavioural_dsp=True)
+    check_stream(config, samples, record)
+
+
 @pytest.mark.parametrize("seed", range(16))
 def test_random_configs_with_backpressure(seed):
     rng = np.random.default_rng(1000 + seed)
@@ -305,6 +321,11 @@ def test_reset_mid_stream_leaves_no_stale_valid(stalled):
     (Pipeline("single", 1, 0), 4, "seed", 8),
     (Pipeline("every"), 1, "none", 3),
     (Pipeline("every", 0, 2), 6, "blinn", 28),
+    # ECP5: 4 cycles per MULT18X18D product plus a registered adder level per doubling of
+    # the 18-bit tiles: d * n is 17 x 10 bits (1 tile), each square of k = 4 is 21 x 21 or
+    # 23 x 23 (4 tiles); with k = 1, t is 18 bits (1 tile).
+    (Pipeline("every", multiplier="ecp5"), 4, "none", 6 + 4 + 4 * 6),
+    (Pipeline("single", multiplier="ecp5"), 1, "none", 1 + 4 + 4),
 ])
 def test_declared_latency(pipeline, squarings, norm, expected):
     config = DatapathConfig.from_widths(squarings=squarings, normalization=norm,
@@ -340,7 +361,8 @@ def configs(draw):
         recip_frac_bits=draw(st.integers(1, 40)),
         n_const=draw(st.one_of(st.none(), st.integers(0, (1 << n_bits) - 1))),
         pipeline=Pipeline(draw(st.sampled_from(["single", "every"])),
-                          draw(st.integers(0, 4)), draw(st.integers(0, 4))))
+                          draw(st.integers(0, 4)), draw(st.integers(0, 4)),
+                          draw(st.sampled_from(["generic", "ecp5"]))))
     if norm == "custom":
         widths.update(norm_a=draw(st.integers(0, 64)) / (1 << n_frac),
                       norm_b=draw(st.floats(0.01, 1000)))
