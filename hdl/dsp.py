@@ -1,16 +1,17 @@
 """Pipelined multipliers with a declared latency, optionally mapped onto FPGA DSP primitives.
 
 Yosys infers a DSP block for ``a * b`` but not its internal registers: on an ECP5 the product
-then runs between fabric registers and the design closes at about 140 MHz, whereas a
-MULT18X18D with its input, pipeline and output registers enabled closes above 500 MHz.
+then runs between fabric registers and closes at about 140 MHz on an LFE5U-25F-6 (nextpnr),
+whereas a MULT18X18D with its input, pipeline and output registers enabled is no longer the
+slowest path (DESIGN.md reports above 500 MHz for the primitive alone).
 :class:`Multiplier` makes that mapping explicit and target-aware while keeping one behaviour:
 
 * ``target="generic"``: ``a * b`` with ``input_regs`` and ``output_regs`` register stages;
   plain Verilog, simulatable anywhere.
 * ``target="ecp5"``: the operands are cut into 18-bit limbs; each pair of limbs is one
   MULT18X18D with its A/B input, pipeline and output registers (3 cycles), followed by a
-  fabric register (1 cycle): the route from a DSP output into the fabric takes about 1.4 ns
-  on an LFE5U-25F, too long to share a cycle with an adder at 300 MHz. The partial products
+  fabric register (1 cycle): the route from a DSP output into the fabric took 1.1 to 1.4 ns
+  in nextpnr on an LFE5U-25F, too long to share a cycle with an adder at 300 MHz. The partial products
   are summed by a binary tree of fabric adders with a register after each level; the low bits
   of a sum that only one term covers pass by its adder, which keeps the carry chains short.
   With ``behavioural=True`` the same register structure is built from Amaranth arithmetic, for

@@ -249,3 +249,15 @@ def test_compare_command_without_synthesis(capsys, tmp_path):
     assert "Division checks: lobe pass, schlick pass" in capsys.readouterr().out
     assert main(["compare", *SMALL_FLAGS, "--norm", "seed", "--no-synth", "-o",
                  str(tmp_path)]) == 2
+
+
+@pytest.mark.slow
+def test_ecp5_multiplier_beats_the_inferred_one(tmp_path):
+    from fxshade.sim.designs import build_design
+    results = {}
+    for dsp in ("generic", "ecp5"):
+        design = build_design("multiplier", dsp=dsp)
+        results[dsp] = synthesize(design.verilog, design.top, default_device("ecp5"),
+                                  tmp_path / dsp, progress=lambda _: None)
+    assert results["ecp5"].dsps == results["generic"].dsps == 1
+    assert results["ecp5"].fmax_mhz > 1.5 * results["generic"].fmax_mhz
