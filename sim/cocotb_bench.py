@@ -20,7 +20,7 @@ from pathlib import Path
 
 from fxshade.model import DatapathConfig
 
-from .verilator import cache_root, verilator_environ, verilator_version
+from .verilator import cache_root, check_simulatable, verilator_environ, verilator_version
 
 __all__ = ["BenchResult", "run_bench", "TEST_MODULE"]
 
@@ -144,6 +144,7 @@ def run_bench(config=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, 
         config = DatapathConfig()
     elif not isinstance(config, DatapathConfig):
         raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
+    check_simulatable(config)
     if isinstance(vectors, bool) or not isinstance(vectors, int) or vectors < 1:
         raise ValueError(f"vectors must be an int >= 1, not {vectors!r}")
     for name, value in (("backpressure", backpressure), ("gaps", gaps)):

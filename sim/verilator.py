@@ -37,8 +37,8 @@ from fxshade.model.datapath import default_threads
 
 __all__ = ["VerilatorError", "Build", "Mismatch", "CosimReport", "verilator_root",
            "verilator_environ", "verilator_version", "cache_root", "build_key", "build",
-           "build_config", "n_code_spread", "random_vectors", "cosim_exhaustive",
-           "cosim_vectors", "cosim_random", "simulate"]
+           "check_simulatable", "build_config", "n_code_spread", "random_vectors",
+           "cosim_exhaustive", "cosim_vectors", "cosim_random", "simulate"]
 
 
 #: Roles of the sidecar's ports that the harness drives or reads; ``in_n`` is optional.
@@ -362,11 +362,29 @@ def build(verilog_text, sidecar, *, cache_dir=None):
     return Build(executable, sidecar, key, False, time.perf_counter() - start)
 
 
+def check_simulatable(config):
+    """Raise ValueError if the Verilog of ``config`` instantiates vendor primitives
+    (``pipeline.multiplier`` other than ``"generic"``) that have no simulation model here."""
+    if getattr(config.pipeline, "multiplier", "generic") != "generic":
+        raise ValueError(f"pipeline.multiplier = {config.pipeline.multiplier!r} instantiates "
+                         f"vendor DSP primitives that have no simulation model here; "
+                         f"co-simulate with pipeline.multiplier = 'generic'")
+
+
 def build_config(config=None, *, name="fxshade_lobe", cache_dir=None):
     """:func:`build` for the Verilog that :func:`fxshade.hdl.export.verilog` emits for
-    ``config`` (default: ``DatapathConfig()``)."""
+    ``config`` (default: ``DatapathConfig()``).
+
+    Raises
+    ------
+    ValueError
+        If the configuration's multipliers are vendor primitives (``pipeline.multiplier``
+        other than ``"generic"``), which Verilator cannot simulate without their models.
+    """
     from fxshade.hdl.export import verilog
-    text, sidecar = verilog(config if config is not None else DatapathConfig(), name=name)
+    config = config if config is not None else DatapathConfig()
+    check_simulatable(config)
+    text, sidecar = verilog(config, name=name)
     return build(text, sidecar, cache_dir=cache_dir)
 
 
