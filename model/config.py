@@ -115,6 +115,10 @@ class Normalization:
         if not isinstance(self.recip_frac_bits, int) or not 1 <= self.recip_frac_bits <= 64:
             raise ValueError(f"normalization.recip_frac_bits must be an int in [1, 64], "
                              f"not {self.recip_frac_bits!r}")
+        if self.enabled and self.recip_code == 0:
+            least = math.ceil(math.log2(self.b)) - 1
+            raise ValueError(f"normalization.recip_frac_bits must be at least {least} for "
+                             f"B = {self.b:g}: with {self.recip_frac_bits}, 1/B rounds to 0")
 
     @property
     def enabled(self):

@@ -76,6 +76,8 @@ def test_impossible_configurations(changes, message):
     ({"kind": "custom", "a": float("nan"), "b": 2.0}, "normalization.a must be a finite"),
     ({"kind": "seed", "b": 24.0}, "normalization.b is fixed at 24.55"),
     ({"kind": "seed", "recip_frac_bits": 0}, "recip_frac_bits must be an int in \\[1, 64\\]"),
+    ({"kind": "seed", "recip_frac_bits": 3}, "recip_frac_bits must be at least 4 for "
+                                             "B = 24.55: with 3, 1/B rounds to 0"),
 ])
 def test_bad_normalization(kwargs, message):
     with pytest.raises(ValueError, match=message):
