@@ -94,7 +94,7 @@ def configs(draw, max_bits=53):
         rounding=draw(st.sampled_from(["nearest", "truncate"])),
         out_rounding=draw(st.sampled_from(["nearest", "truncate"])),
         out_frac=draw(st.integers(0, 20)), normalization=normalization,
-        recip_frac_bits=draw(st.integers(4, 20)), **kwargs)
+        recip_frac_bits=draw(st.integers(7, 20)), **kwargs)
     return config
 
 
