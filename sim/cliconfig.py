@@ -4,7 +4,7 @@
 no ``--config``, the flags modify the default configuration.
 """
 
-from fxshade.model import DatapathConfig, FixedFormat, Normalization, Rounding, Stage
+from fxshade.model import DatapathConfig, NormKind, Rounding
 
 __all__ = ["add_config_arguments", "config_from_args"]
 
@@ -29,7 +29,7 @@ def add_config_arguments(parser):
                        help="rounding of the output (default: as --rounding)")
     group.add_argument("--squarings", type=int, metavar="K",
                        help="number of squarings k, exponent g = 2**k (default 4)")
-    group.add_argument("--norm", choices=["none", "seed", "blinn", "custom"],
+    group.add_argument("--norm", choices=[kind.value for kind in NormKind],
                        help="normalization (n + A)/B (default none)")
     group.add_argument("--norm-a", type=float, metavar="A", help="A of --norm custom")
     group.add_argument("--norm-b", type=float, metavar="B", help="B of --norm custom")

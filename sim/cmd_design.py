@@ -3,6 +3,7 @@
 import json
 import os
 
+from fxshade.model import NormKind
 from fxshade.model.sizing import SizingGoal, design
 from .parallel import map_points
 
@@ -24,7 +25,7 @@ def add_arguments(parser):
                         help="fraction bits of cos (default: as --out-frac)")
     parser.add_argument("--squarings", type=int, default=4, metavar="K")
     parser.add_argument("--norm", default="none",
-                        choices=["none", "seed", "blinn", "corrected"],
+                        choices=[k.value for k in NormKind if k is not NormKind.CUSTOM],
                         help="normalization (n + A)/B (default none)")
     parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"],
                         help="count DSP blocks first (18x18, 16x16 or 25x18 multipliers)")
