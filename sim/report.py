@@ -12,6 +12,7 @@ import csv
 import html
 import io
 import json
+import math
 import os
 from dataclasses import dataclass
 
@@ -21,8 +22,9 @@ from fxshade.model import OPERATION_COUNTS, DatapathConfig, blinn, evaluate, sch
 from fxshade.model.energy import LOBES, energy_findings, quadrature_error, reflectance
 from fxshade.model.metrics import APPROXIMATIONS, approximation_error, quantization_error
 from . import render
-from .sweep import (COS_FRAC_RANGE, ENERGY_EXPONENTS, ENERGY_INCIDENCES, INTERNAL_FRAC_RANGE,
-                    SWEEP_EXPONENTS, Progress, axis_points, grid_points, run_sweep)
+from .sweep import (COS_FRAC_RANGE, ENERGY_EXPONENTS, ENERGY_INCIDENCES,
+                    INTERNAL_FRAC_RANGE, SWEEP_EXPONENTS, Progress, axis_points, grid_points,
+                    run_sweep)
 
 __all__ = ["ReportPlan", "compute_tables", "build_report", "RENDER_EXPONENTS"]
 
@@ -73,6 +75,13 @@ class ReportPlan:
             return np.array(sorted(set(range(1, 33)) | {48, 64, 96, 128, 256, 512, 1000}),
                             dtype=np.float64)
         return np.arange(1.0, 1001.0)
+
+    def energy_table_exponents(self):
+        """Exponents of the R(n) table and curves: 1 to 40, then log-spaced to 1000."""
+        if self.quick:
+            return self.energy_exponents()
+        spaced = np.round(np.geomspace(40.0, 1000.0, 41))
+        return np.unique(np.concatenate([np.arange(1.0, 41.0), spaced]))
 
     def energy_incidences(self):
         return np.arange(0.0, 85.1, 15.0 if self.quick else 5.0)
@@ -136,6 +145,11 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True):
         ``quadrature``, ``lobes``, ``sweep`` and ``opcounts``.
     """
     config = DatapathConfig() if config is None else config
+    if config.n_const is not None or config.n.max_value < 1000:
+        raise ValueError(f"the report needs a run-time n holding the integers 1 to 1000; the "
+                         f"configuration has n format {config.n} (up to {config.n.max_value:g})"
+                         + (f" and n_const = {config.n_const}" if config.n_const is not None
+                            else ""))
     bar = Progress(4, "report", enabled=progress)
     tables = {"config": config.to_dict(), "quick": plan.quick, "grid": plan.grid}
     tables["quantization"] = quantization_error(config).to_dict()
@@ -144,9 +158,7 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True):
     bar.step("error")
     tables["energy_findings"] = energy_findings(plan.energy_exponents(),
                                                 plan.energy_incidences())
-    energy_n = plan.energy_exponents()
-    tables["energy"] = _energy_rows(energy_n[::1 if plan.quick else 5]
-                                    if not plan.quick else energy_n, _ENERGY_INCIDENCES, config)
+    tables["energy"] = _energy_rows(plan.energy_table_exponents(), _ENERGY_INCIDENCES, config)
     tables["quadrature"] = _convergence_rows()
     bar.step("energy")
     tables["lobes"] = _lobe_rows(config)
@@ -182,7 +194,7 @@ def _figure(width=7.5, height=4.2):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     plt.rcParams.update({"font.size": 9, "svg.hashsalt": "fxshade"})
-    return plt.figure(figsize=(width, height), dpi=100)
+    return plt.figure(figsize=(width, height), dpi=90)
 
 
 def _save(fig, path):
@@ -414,7 +426,9 @@ R &gt; 1 for n in {ranges(sd['n_above_1'])}; the largest R is {sd['max_R']:.6f}
 (at n = {sd['n_min_peak_R']:g}).</li>
 <li>The raw lobe's R peaks at incidence(s) {f['peak_incidence_deg']} degrees on the grid.</li>
 <li>(a) Smallest B with A = 6: <b>{f['smallest_b_a6']['b']:.5f}</b> (binding at
-n = {f['smallest_b_a6']['n_max_R']:.3f}).</li>
+n = {f['smallest_b_a6']['n_max_R']:.3f};
+{math.ceil(f['smallest_b_a6']['b'] * 100) / 100:.2f} rounded up to the paper's two decimals).
+</li>
 <li>(b) Best (A, B), minimax fit (largest lowest-peak R subject to R &lt;= 1): A =
 {f['best_ab']['a']:.4f}, B = {f['best_ab']['b']:.4f}, lowest peak R
 {f['best_ab']['min_peak_R']:.4f}; with integer A (as an integer-n datapath needs): A =
@@ -528,9 +542,9 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True):
         The tables (see :func:`compute_tables`).
     """
     config = DatapathConfig() if config is None else config
+    tables = compute_tables(plan, config, progress)
     plots = os.path.join(out_dir, "plots")
     os.makedirs(plots, exist_ok=True)
-    tables = compute_tables(plan, config, progress)
     images = {}
     _, _, cos_held, internal_held = plan.axes()
     images.update(_plot_sweep(tables["sweep"], plots, cos_held, internal_held))

@@ -36,7 +36,9 @@ INTERNAL_FRAC_RANGE = range(10, 33)
 #: Exponents of the approximation metric in the sweep: 1 to 16, then log-spaced to 1000.
 SWEEP_EXPONENTS = tuple(sorted(set(range(1, 17)) | {int(round(v)) for v in
                                                      np.geomspace(16, 1000, 25)}))
-ENERGY_EXPONENTS = (1, 2, 4, 8, 12, 18, 32, 64, 128, 256, 512, 1000)
+#: Exponents of the energy deviation: broad lobes cost a whole cos range each, narrow ones
+#: (where the deviation is largest: n >= 128 at all but the narrowest widths) little.
+ENERGY_EXPONENTS = (1, 4, 18, 32, 64, 128, 256, 512, 1000)
 #: Normal incidence only: in a run of both sweep axes over (0, 45) degrees, the largest
 #: deviation was at 0 degrees at every point (R, and so its error, is largest there).
 ENERGY_INCIDENCES = (0.0,)

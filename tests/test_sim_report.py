@@ -146,6 +146,13 @@ def test_energy_command_table_and_errors(capsys):
     assert main(["energy", "--n", "1.5"]) == 2
 
 
+def test_report_refuses_a_configuration_without_the_exponents(tmp_path):
+    with pytest.raises(ValueError, match="run-time n holding the integers 1 to 1000"):
+        build_report(str(tmp_path), plan=ReportPlan(quick=True),
+                     config=DatapathConfig.from_widths(n_bits=8), progress=False)
+    assert main(["report", "--quick", "-o", str(tmp_path), "--n-const", "5"]) == 2
+
+
 def test_grid_plan_and_heatmap(tmp_path):
     plan = ReportPlan(quick=True, grid=True)
     points = plan.sweep_points()
