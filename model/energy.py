@@ -24,17 +24,21 @@ that is exact in azimuth and converges quickly in elevation:
   :func:`quadrature_error` measures the convergence by doubling ``nodes``.
 * The fixed-point lobe is a staircase in ``c``: the geometry's cosine is rounded to the
   nearest code of the input format, so code ``k`` covers the cell ``|c - k h| <= h/2``. Its
-  ``R`` is ``sum_k y_k W_k`` with ``W_k`` the integral of ``G`` over cell ``k``, by
-  two-point Gauss-Legendre per cell (error ``O(h**5)`` per cell; the midpoint, ``O(h**3)``,
-  for cells of ``h <= 2**-17``); no sampling error.
+  ``R`` is ``sum_k y_k W_k`` with ``W_k`` the integral of ``G`` over cell ``k``: exact at
+  normal incidence (``G`` is a polynomial there), otherwise two-point Gauss-Legendre per cell
+  (error ``O(h**5)`` per cell; the midpoint, ``O(h**3)``, for cells of ``h <= 2**-17``), the
+  cells next to the kinks of ``G`` cut at the kink and integrated with 16 points per side.
+  There is no sampling error.
 
 What ``R`` means at grazing incidence: for these lobes (no Fresnel, masking or ``1 / (N.L)``
 term) the reflected lobe sits around the mirror direction, whose ``N.V`` is ``cos(theta_L)``,
 and the Jacobian adds another ``L.H ~ cos(theta_L)``: ``R`` falls roughly like
 ``cos(theta_L)**2`` for narrow lobes, and part of a broad lobe falls below the horizon and is
-lost. ``R <= 1`` at grazing incidence is therefore easy; the binding incidence is the one that
-maximizes ``R`` for each ``n`` (normal incidence for all but the broadest lobes), which is why
-the checks here take the maximum over every incidence, not only ``theta_L = 0``.
+lost. ``R <= 1`` at grazing incidence is therefore easy, and a lobe that conserves energy
+there may still be far from preserving it. The binding incidence is the one that maximizes
+``R`` for each ``n``; :func:`energy_findings` takes the maximum over every incidence of its
+grid rather than assuming it (for the seed lobe it is normal incidence at every n in
+[1, 1000]).
 """
 
 import functools
