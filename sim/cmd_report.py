@@ -16,6 +16,8 @@ def add_arguments(parser):
     parser.add_argument("--grid", action="store_true",
                         help="sweep every combination of the widths, not two axes (the full "
                              "grid is 782 points: many minutes)")
+    parser.add_argument("--jobs", type=int, metavar="N",
+                        help="worker processes of the sweep (default: the machine's cores)")
     parser.add_argument("--no-progress", action="store_true",
                         help="do not draw the progress bar on stderr")
     add_config_arguments(parser)
@@ -25,6 +27,6 @@ def run(args):
     from .report import ReportPlan, build_report
     config = config_from_args(args)
     build_report(args.output, plan=ReportPlan(quick=args.quick, grid=args.grid), config=config,
-                 progress=not args.no_progress)
+                 progress=not args.no_progress, jobs=args.jobs)
     print(os.path.join(args.output, "report.html"))
     return 0

@@ -21,7 +21,7 @@ def _single_threaded():
     os.environ["FXSHADE_THREADS"] = "1"
 
 
-def map_points(function, points, jobs=None):
+def map_points(function, points, jobs=None, on_result=None):
     """``[function(point) for point in points]``, over ``jobs`` processes.
 
     Parameters
@@ -32,6 +32,9 @@ def map_points(function, points, jobs=None):
     jobs : int, optional
         Worker processes; defaults to :func:`default_jobs`. With 1, or a single point, the
         points run in this process.
+    on_result : callable, optional
+        Called as ``on_result(point, result)`` as each result arrives, in order (for a
+        progress bar).
     """
     points = list(points)
     if jobs is None:
@@ -39,7 +42,15 @@ def map_points(function, points, jobs=None):
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be an int >= 1, not {jobs!r}")
     jobs = min(jobs, len(points))
+    results = []
+
+    def collect(iterator):
+        for point, result in zip(points, iterator):
+            results.append(result)
+            if on_result is not None:
+                on_result(point, result)
+        return results
     if jobs <= 1:
-        return [function(point) for point in points]
+        return collect(function(point) for point in points)
     with ProcessPoolExecutor(max_workers=jobs, initializer=_single_threaded) as pool:
-        return list(pool.map(function, points))
+        return collect(pool.map(function, points))

@@ -135,8 +135,9 @@ def _lobe_rows(config):
     return rows
 
 
-def compute_tables(plan=ReportPlan(), config=None, progress=True):
-    """Every number of the report, as JSON-ready tables.
+def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None):
+    """Every number of the report, as JSON-ready tables; the sweep's points run on ``jobs``
+    worker processes (default: the machine's cores; the tables do not depend on it).
 
     Returns
     -------
@@ -165,7 +166,7 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True):
     tables["opcounts"] = [{"formula": name, **count.to_dict()}
                           for name, count in OPERATION_COUNTS.items()]
     bar.step("lobes")
-    tables["sweep"] = run_sweep(plan.sweep_points(), progress=progress)
+    tables["sweep"] = run_sweep(plan.sweep_points(), progress=progress, jobs=jobs)
     bar.step("sweep")
     return tables
 
@@ -529,8 +530,9 @@ def _html(tables, images, render_stats):
     return "\n".join(parts)
 
 
-def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True):
-    """Compute and write the report into ``out_dir`` (created if needed).
+def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True, jobs=None):
+    """Compute and write the report into ``out_dir`` (created if needed); ``jobs`` as for
+    :func:`compute_tables`.
 
     Writes ``report.html`` (self-contained), ``tables.json`` (every table), CSVs
     ``sweep.csv``, ``energy.csv``, ``approximation.csv``, ``lobes.csv``, ``opcounts.csv``,
@@ -542,7 +544,7 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True):
         The tables (see :func:`compute_tables`).
     """
     config = DatapathConfig() if config is None else config
-    tables = compute_tables(plan, config, progress)
+    tables = compute_tables(plan, config, progress, jobs)
     plots = os.path.join(out_dir, "plots")
     os.makedirs(plots, exist_ok=True)
     images = {}

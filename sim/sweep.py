@@ -160,11 +160,13 @@ class Progress:
         self.stream.flush()
 
 
-def run_sweep(points, *, progress=True):
-    """:func:`sweep_point` of every point, in order, with a progress bar on stderr."""
+def run_sweep(points, *, progress=True, jobs=None):
+    """:func:`sweep_point` of every point, in order, with a progress bar on stderr.
+
+    ``jobs`` worker processes (default: the machine's cores) share the points; the rows do
+    not depend on their number.
+    """
+    from .parallel import map_points
     bar = Progress(len(points), "sweep", enabled=progress)
-    rows = []
-    for point in points:
-        rows.append(sweep_point(point))
-        bar.step(f"cos {point.cos_frac} int {point.internal_frac} {point.rounding}")
-    return rows
+    return map_points(sweep_point, points, jobs, on_result=lambda point, row: bar.step(
+        f"cos {point.cos_frac} int {point.internal_frac} {point.rounding}"))

@@ -164,3 +164,11 @@ def test_grid_plan_and_heatmap(tmp_path):
              "energy_max_deviation": 2.0 ** -p.cos_frac} for p in points]
     image = _plot_sweep_grid(rows, str(tmp_path))["sweep_grid.png"]
     assert image.startswith(b"\x89PNG") and (tmp_path / "sweep_grid.png").read_bytes() == image
+
+
+def test_sweep_rows_do_not_depend_on_jobs():
+    from fxshade.sim.sweep import run_sweep
+    points = [SweepPoint(8, 10, "truncate"), SweepPoint(9, 11, "nearest"),
+              SweepPoint(8, 12, "nearest")]
+    assert run_sweep(points, progress=False, jobs=1) == run_sweep(points, progress=False,
+                                                                  jobs=2)
