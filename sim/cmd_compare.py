@@ -60,7 +60,8 @@ def add_arguments(parser):
     parser.add_argument("--fallback-device", default="85k", metavar="DEV",
                         help="ecp5: place designs with more DSP blocks than the device has on "
                              "this one instead (default 85k; 'none' to skip them)")
-    parser.add_argument("--dsp", choices=["generic", "ecp5"], default="generic",
+    parser.add_argument("--multiplier", "--dsp", dest="dsp", choices=["generic", "ecp5"],
+                        default="generic",
                         help="multiplier mapping of every design (default generic: inferred "
                              "by Yosys; ecp5: MULT18X18D with its registers); the lone "
                              "multiplier, the Fmax reference, is always inferred")

@@ -18,7 +18,8 @@ def add_arguments(parser):
     parser.add_argument("--design", choices=DESIGNS, default="lobe",
                         help="the lobe unit (default), Lyon g = 8 or 32, Schlick, exact pow, or "
                              "a lone 18x18 multiplier; all at the configuration's formats")
-    parser.add_argument("--dsp", choices=["generic", "ecp5"], default="generic",
+    parser.add_argument("--multiplier", "--dsp", dest="dsp", choices=["generic", "ecp5"],
+                        default="generic",
                         help="multiplier mapping: inferred by Yosys (generic, default) or "
                              "MULT18X18D with its internal registers (ecp5)")
     parser.add_argument("--device", help="ecp5: 12k, 25k (default), 45k, 85k; ice40: up5k "
