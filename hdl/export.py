@@ -239,8 +239,8 @@ def verilog(config=None, name="fxshade_lobe"):
         synchronous and active high and must be asserted for a clock before the first sample
         (registers have no initial values). ``in_*`` and ``out_*`` are the input and output
         streams: a sample moves on a rising edge where valid and ready are both high.
-        For the generic multiplier and a configuration whose output does not depend on an input (``n_const = 0``, or a
-        ``1/B`` that rounds to the code 0), Verilator's lint reports that input, or the dead
+        For the generic multiplier and a configuration whose output does not depend on
+        ``in_cos`` (``n_const = 0``), Verilator's lint reports that input, or the dead
         registers, as unused.
     sidecar : dict
         ``"top"``: ``name``; ``"latency_cycles"``: clock edges from the acceptance of a sample

@@ -42,8 +42,8 @@ HELP = "compare the lobe unit with Lyon g=8/32, Schlick and exact pow: error, co
 DIVISION_CELLS = ("$div", "$mod", "$divfloor", "$modfloor", "$pow")
 
 #: Columns of the table, in order.
-COLUMNS = ("design", "description", "multipliers", "device", "max_abs_err", "rms_err", "max_err_lsb",
-           "max_impl_err_lsb",
+COLUMNS = ("design", "description", "multipliers", "device", "max_abs_err", "rms_err",
+           "max_err_lsb", "max_impl_err_lsb",
            "luts", "carry", "logic", "ffs", "logic_plus_ffs", "dsps", "latency_cycles",
            "fmax_mhz", "division_cells", "divider_modules", "divider_stages", "notes")
 
