@@ -4,11 +4,11 @@ Every helper here takes its widths from :class:`~fxshade.model.fixed.FixedFormat
 the configuration; none computes a width of its own beyond Amaranth's exact arithmetic.
 """
 
-from amaranth.hdl import C, Cat, Signal, signed, unsigned
+from amaranth.hdl import C, Cat, Mux, Signal, signed, unsigned
 
 from fxshade.model.fixed import Rounding
 
-__all__ = ["shape_of", "narrow", "requantize"]
+__all__ = ["shape_of", "narrow", "requantize", "requantize_difference"]
 
 
 def shape_of(fmt):
@@ -78,4 +78,54 @@ def requantize(m, value, from_frac, fmt, rounding, *, name):
         value = rounded
     _name_unused(m, value[:shift], f"{name}_low")
     m.d.comb += result.eq(narrow(value[shift:], fmt.word_bits))
+    return result
+
+
+def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name):
+    """``requantize(max(0, minuend - value), ...)`` as one subtraction and a clamp of its sign.
+
+    With ``NEAREST``, half an LSB of ``fmt`` is folded into the constant: ``floor((max(0, K - v)
+    + h) / 2**s)`` equals ``max(0, floor((K + h - v) / 2**s))`` for ``h < 2**s``, since for
+    ``v > K`` both sides are 0. So the result takes one carry chain instead of a compare, a
+    subtraction and a rounding add; it equals :func:`requantize` of the clamped difference, bit
+    for bit.
+
+    Parameters
+    ----------
+    m : Module
+        Where the combinational logic goes.
+    minuend : int
+        The constant ``K``, a non-negative code with ``from_frac`` fraction bits.
+    value : Value
+        Unsigned codes ``v`` with ``from_frac`` fraction bits.
+    from_frac : int
+    fmt : FixedFormat
+        Holds the re-quantized ``max(0, K - v)`` (guaranteed by the configuration).
+    rounding : Rounding
+    name : str
+        Prefix of the signals created.
+
+    Returns
+    -------
+    Signal
+        ``fmt.word_bits`` wide.
+    """
+    result = Signal(unsigned(fmt.word_bits), name=name)
+    shift = from_frac - fmt.frac_bits
+    increment = (1 << (shift - 1)) if shift > 0 and Rounding.parse(rounding) is Rounding.NEAREST \
+        else 0
+    # Signed, of Amaranth's exact width: the top bit is the sign of K + h - v.
+    difference_ = C(minuend + increment) - value
+    difference = Signal(difference_.shape(), name=f"{name}_difference")
+    m.d.comb += difference.eq(difference_)
+    # The bits that reach the result; those above them up to the sign are zero whenever the
+    # sign is clear, and the low ones are dropped by the rounding.
+    start = max(shift, 0)
+    stop = min(start + fmt.word_bits - max(-shift, 0), len(difference) - 1)
+    if start:
+        _name_unused(m, difference[:start], f"{name}_low")
+    if stop < len(difference) - 1:
+        _name_unused(m, difference[stop:-1], f"{name}_high")
+    magnitude = narrow(difference[start:stop].as_unsigned() << max(-shift, 0), fmt.word_bits)
+    m.d.comb += result.eq(Mux(difference[-1], 0, magnitude))
     return result

@@ -12,7 +12,7 @@ from fxshade.model.config import DatapathConfig
 
 from .constmul import constant_multiply
 from .dsp import Multiplier, multiplier_latency
-from .fixed import narrow, requantize, shape_of
+from .fixed import narrow, requantize, requantize_difference, shape_of
 
 __all__ = ["LobeUnit", "multiplications", "variable_multiplications", "latency"]
 
@@ -232,13 +232,11 @@ class LobeUnit(wiring.Component):
             return values
         live = multiply(live, "mul_n", multiply_n, "m")
 
-        # t = 1 - min(m, 1.0), reading m's code at t_full's fraction bits (that is m / g).
-        m_code = live.pop("m")
-        one_t = config.t_full_format.one
-        t_full = narrow(one_t - Mux(m_code > one_t, one_t, m_code),
-                        config.t_full_format.word_bits)
-        live["s"] = requantize(m, t_full, config.t_full_format.frac_bits, config.t.fmt,
-                               config.t.rounding, name="t")
+        # t = max(0, 1 - m / g) re-quantized, reading m's code at t_full's fraction bits (that
+        # is m / g): one subtraction from 1.0 (plus t's rounding increment) and a sign clamp.
+        live["s"] = requantize_difference(m, config.t_full_format.one, live.pop("m"),
+                                          config.t_full_format.frac_bits, config.t.fmt,
+                                          config.t.rounding, name="t")
         if not config.normalization.enabled:
             live.pop("n", None)
         elif n_const is None:
