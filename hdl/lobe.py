@@ -47,7 +47,8 @@ def latency(config):
     One register column after the clamp and after every multiplication with
     ``registers="every"``, or the output register alone with ``"single"``; plus
     ``mul_input_regs + mul_output_regs`` columns around every multiplication, plus the latency
-    of the DSP multipliers with ``multiplier="ecp5"``.
+    of the DSP multipliers with ``multiplier="ecp5"``, plus one column before the output
+    rounding with ``split_adders``.
     """
     pipeline = config.pipeline
     count = multiplications(config)
@@ -56,7 +57,7 @@ def latency(config):
     if pipeline.multiplier != "generic":
         columns += sum(multiplier_latency(a_width, b_width, pipeline.multiplier)
                        for a_width, b_width in variable_multiplications(config).values())
-    return columns
+    return columns + int(pipeline.split_adders)
 
 
 class LobeUnit(wiring.Component):
@@ -69,7 +70,7 @@ class LobeUnit(wiring.Component):
     * ``k`` squarings, each re-quantized;
     * if normalization is enabled, the multiplications by ``n + A`` and by the constant
       ``1/B``;
-    * the output re-quantization.
+    * the output re-quantization, in a column of its own with ``split_adders``.
 
     With ``config.pipeline.registers == "every"``, a register column follows the clamp and every
     multiplication with its re-quantization (the last one is the output register); with
@@ -284,6 +285,9 @@ class LobeUnit(wiring.Component):
             live = multiply(live, "mul_recip", multiply_recip, "s")
             frac = config.y_full_format.frac_bits
 
+        if pipeline.split_adders:
+            # The output rounding's carry chain gets a column of its own.
+            live = register(live, "y_full")
         y = requantize(m, live.pop("s"), frac, config.out.fmt, config.out.rounding, name="y")
         assert not live, f"values left over in the datapath: {sorted(live)}"
         live = register({"y": y}, "out")

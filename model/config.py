@@ -166,17 +166,22 @@ class Pipeline:
         are built: ``"generic"``, ``a * b`` that synthesis maps as it likes; ``"ecp5"``,
         MULT18X18D blocks with their internal registers (:class:`fxshade.hdl.dsp.Multiplier`),
         whose latency adds to the unit's.
+    split_adders : bool
+        A register column before the output rounding, so that its carry chain does not share a
+        column with the one before it (the rounding of the last squaring, or the products of
+        the normalization); one cycle more.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
     and ``* 1/B``; those by constants (``n_const``, ``1/B``) are shifts and adds but count
     alike. With ``M`` multipliers the latency is ``(1 + M if "every" else 1)
-    + (mul_input_regs + mul_output_regs) * M`` cycles, plus the DSP latency of each
-    multiplication of two variables with ``"ecp5"`` (:func:`fxshade.hdl.lobe.latency`).
+    + (mul_input_regs + mul_output_regs) * M + split_adders`` cycles, plus the DSP latency of
+    each multiplication of two variables with ``"ecp5"`` (:func:`fxshade.hdl.lobe.latency`).
     """
     registers: str = "every"
     mul_input_regs: int = 0
     mul_output_regs: int = 0
     multiplier: str = "generic"
+    split_adders: bool = False
 
     def __post_init__(self):
         if self.registers not in ("single", "every"):
@@ -189,6 +194,8 @@ class Pipeline:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value <= 4:
                 raise ValueError(f"pipeline.{name} must be an int in [0, 4], not {value!r}")
+        if not isinstance(self.split_adders, bool):
+            raise ValueError(f"pipeline.split_adders must be a bool, not {self.split_adders!r}")
 
     def to_dict(self):
         return {f.name: getattr(self, f.name) for f in fields(self)}

@@ -24,6 +24,8 @@ def add_arguments(parser):
     group.add_argument("--multiplier", choices=["generic", "ecp5"],
                        help="multiplications of two variables as inferred a * b (generic) or "
                             "as ECP5 MULT18X18D blocks with their registers")
+    group.add_argument("--split-adders", action="store_const", const=True,
+                       help="a register column before the output rounding (one cycle more)")
     add_config_arguments(parser)
 
 
@@ -31,7 +33,8 @@ def run(args):
     from fxshade.hdl.export import verilog
     config = config_from_args(args)
     changes = {name: getattr(args, name)
-               for name in ("registers", "mul_input_regs", "mul_output_regs", "multiplier")
+               for name in ("registers", "mul_input_regs", "mul_output_regs", "multiplier",
+                            "split_adders")
                if getattr(args, name) is not None}
     if changes:
         config = config.replace(pipeline=Pipeline(**{**config.pipeline.to_dict(), **changes}))

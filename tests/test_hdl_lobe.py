@@ -1,6 +1,8 @@
 """The lobe unit in Amaranth's simulator, bit for bit against ``fxshade.model.evaluate``."""
 
 import gc
+import os
+import subprocess
 import warnings
 
 import numpy as np
@@ -211,6 +213,9 @@ SPREAD = {
     "custom-norm-fractional-n": dict(normalization="custom", norm_a=1.5, norm_b=7.0, n_bits=5,
                                      n_frac=1),
     "norm-mul-regs": dict(normalization="seed", pipeline=Pipeline("every", 1, 1)),
+    "split-adders": dict(pipeline=Pipeline(split_adders=True)),
+    "single-split-adders": dict(pipeline=Pipeline("single", split_adders=True)),
+    "norm-split-adders": dict(normalization="seed", pipeline=Pipeline(split_adders=True)),
     "k1": dict(squarings=1),
     "k2": dict(squarings=2),
     "k3": dict(squarings=3),
@@ -230,14 +235,15 @@ def test_spread_with_backpressure(name):
 
 
 @pytest.mark.parametrize("name", ["default-narrow", "single-mul-regs", "n-const",
-                                  "seed-norm", "k6"])
+                                  "seed-norm", "k6", "split-adders", "norm-split-adders"])
 def test_ecp5_multipliers_with_backpressure(name):
     """MULT18X18D multipliers (their behavioural model) keep the unit bit-exact; their
     latency adds to the unit's."""
     changes = dict(SPREAD[name])
     pipeline = changes.pop("pipeline", Pipeline())
     config = small_config(pipeline=Pipeline(pipeline.registers, pipeline.mul_input_regs,
-                                            pipeline.mul_output_regs, "ecp5"), **changes)
+                                            pipeline.mul_output_regs, "ecp5",
+                                            pipeline.split_adders), **changes)
     rng = np.random.default_rng(sum(map(ord, name)) + 1)
     samples = corner_inputs(config) + random_inputs(config, 60, rng)
     record = run_stream(config, samples, rng=rng, gap_probability=0.3, stall_probability=0.3,
@@ -398,3 +404,35 @@ def test_rejects_other_configs():
         with pytest.raises(TypeError, match="config must be a DatapathConfig"):
             LobeUnit({"cos": 1})
         gc.collect()
+
+
+@pytest.mark.parametrize("name", ["split-adders", "single-split-adders", "norm-split-adders"])
+def test_split_adders_adds_one_column(name):
+    """``split_adders`` costs exactly one cycle, which the declared latency counts."""
+    config = small_config(**SPREAD[name])
+    plain = config.replace(pipeline=Pipeline(**{**config.pipeline.to_dict(),
+                                                "split_adders": False}))
+    assert latency(config) == latency(plain) + 1
+    samples = corner_inputs(config)
+    record = run_stream(config, samples, rng=np.random.default_rng(7))
+    check_stream(config, samples, record)
+    assert record["delivered"][0] == latency(config)
+
+
+@pytest.mark.parametrize("name", ["split-adders", "single-split-adders", "norm-split-adders"])
+def test_split_adders_verilator_lint_wall_is_clean(name, tmp_path):
+    from fxshade.hdl.export import verilog_text
+    from test_hdl_export import verilator_binary
+    root, binary = verilator_binary()
+    (tmp_path / "fxshade_lobe.v").write_text(verilog_text(small_config(**SPREAD[name])))
+    result = subprocess.run([binary, "--lint-only", "-Wall", "fxshade_lobe.v"], cwd=tmp_path,
+                            capture_output=True, text=True,
+                            env={**os.environ, "VERILATOR_ROOT": root})
+    assert result.returncode == 0, result.stderr
+    assert "%Warning" not in result.stderr + result.stdout, result.stderr
+
+
+def test_split_adders_must_be_a_bool():
+    with pytest.raises(ValueError, match="pipeline.split_adders must be a bool"):
+        Pipeline(split_adders=1)
+    assert Pipeline.from_dict(Pipeline(split_adders=True).to_dict()).split_adders is True
