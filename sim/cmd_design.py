@@ -3,7 +3,7 @@
 import json
 import os
 
-from fxshade.model import NormKind
+from fxshade.model import DatapathConfig, NormKind
 from fxshade.model.sizing import SizingGoal, design
 from .parallel import map_points
 
@@ -12,20 +12,23 @@ HELP = ("search the internal widths and rounding for the cheapest configuration 
 
 
 def add_arguments(parser):
+    parser.add_argument("--config", metavar="FILE",
+                        help="take the output, cos and n formats, the squarings and the "
+                             "normalization from this configuration (flags override)")
     parser.add_argument("--out-frac", type=int, metavar="F",
-                        help="fraction bits of the output (required unless --table)")
+                        help="fraction bits of the output (required unless --table or "
+                             "--config)")
     parser.add_argument("--max-error-ulp", type=float, default=1.0, metavar="E",
                         help="every output strictly within E ulp of the exact function "
                              "(default 1: faithful)")
     parser.add_argument("--rounding", choices=["truncate", "nearest", "both"], default="both",
                         help="rounding modes the stages may use (default both)")
-    parser.add_argument("--n-bits", type=int, default=10, metavar="B")
-    parser.add_argument("--n-frac", type=int, default=0, metavar="F")
+    parser.add_argument("--n-bits", type=int, metavar="B", help="word bits of n (default 10)")
+    parser.add_argument("--n-frac", type=int, metavar="F", help="fraction bits of n (default 0)")
     parser.add_argument("--cos-frac", type=int, metavar="C",
                         help="fraction bits of cos (default: as --out-frac)")
-    parser.add_argument("--squarings", type=int, default=4, metavar="K")
-    parser.add_argument("--norm", default="none",
-                        choices=[k.value for k in NormKind if k is not NormKind.CUSTOM],
+    parser.add_argument("--squarings", type=int, metavar="K", help="squarings (default 4)")
+    parser.add_argument("--norm", choices=[k.value for k in NormKind if k is not NormKind.CUSTOM],
                         help="normalization (n + A)/B (default none)")
     parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"],
                         help="count DSP blocks first (18x18, 16x16 or 25x18 multipliers)")
@@ -50,12 +53,34 @@ def add_arguments(parser):
                         help="write the configuration (not with --table)")
 
 
+def _fixed_part(args):
+    """The datapath's given part: flags, else ``--config``, else the defaults."""
+    fixed = {"out_frac": None, "n_bits": 10, "n_frac": 0, "cos_frac": None, "squarings": 4,
+             "norm": "none"}
+    if args.config:
+        config = DatapathConfig.load(args.config)
+        if config.normalization.kind is NormKind.CUSTOM:
+            raise ValueError("design supports the normalizations none, seed, blinn and "
+                             "corrected; the configuration has a custom one")
+        if not config.cos.signed:
+            raise ValueError("design sizes signed cos inputs; the configuration's is unsigned")
+        fixed.update(out_frac=config.out.fmt.frac_bits, n_bits=config.n.word_bits,
+                     n_frac=config.n.frac_bits, cos_frac=config.cos.frac_bits,
+                     squarings=config.squarings, norm=config.normalization.kind.value)
+    for name in fixed:
+        if getattr(args, name) is not None:
+            fixed[name] = getattr(args, name)
+    return fixed
+
+
 def _goal(args, out_frac):
+    fixed = _fixed_part(args)
     roundings = ("truncate", "nearest") if args.rounding == "both" else (args.rounding,)
     return SizingGoal(out_frac=out_frac, max_error_ulp=args.max_error_ulp,
-                      roundings=roundings, n_bits=args.n_bits, n_frac=args.n_frac,
-                      cos_frac=args.cos_frac, squarings=args.squarings,
-                      normalization=args.norm, target=args.target, max_guard=args.max_guard)
+                      roundings=roundings, n_bits=fixed["n_bits"], n_frac=fixed["n_frac"],
+                      cos_frac=fixed["cos_frac"], squarings=fixed["squarings"],
+                      normalization=fixed["norm"], target=args.target,
+                      max_guard=args.max_guard)
 
 
 def _solve(goal, synth, workdir):
@@ -113,10 +138,11 @@ def run(args):
         else:
             _print_table(rows)
         return 0
-    if args.out_frac is None:
-        raise ValueError("--out-frac is required unless --table")
+    out_frac = _fixed_part(args)["out_frac"]
+    if out_frac is None:
+        raise ValueError("--out-frac is required unless --table or --config")
     _check_synth(args)
-    goal = _goal(args, args.out_frac)
+    goal = _goal(args, out_frac)
     if args.synth:
         row, config = _solve(goal, args.synth, args.workdir)
     else:

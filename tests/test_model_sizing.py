@@ -100,6 +100,15 @@ def test_cli_writes_a_usable_config(tmp_path, capsys):
     assert config.out.fmt.frac_bits == 6 and config.n.word_bits == 5
     assert main(["error", "--json", "--config", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["max_ulp"] < 1.0
+    # The config's formats are the fixed part of a new search; flags override them.
+    again = tmp_path / "again.json"
+    assert main(["design", "--config", str(path), "--max-guard", "4", "-o", str(again)]) == 0
+    assert DatapathConfig.load(again) == config
+    assert main(["design", "--config", str(path), "--n-bits", "4", "--max-guard", "4",
+                 "-o", str(again)]) == 0
+    assert DatapathConfig.load(again).n.word_bits == 4
+    assert main(["design"]) == 2
+    assert "--out-frac is required" in capsys.readouterr().err
 
 
 def test_table_does_not_depend_on_jobs(capsys):
