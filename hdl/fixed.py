@@ -81,7 +81,7 @@ def requantize(m, value, from_frac, fmt, rounding, *, name):
     return result
 
 
-def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name):
+def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name, stage=None):
     """``requantize(max(0, minuend - value), ...)`` as one subtraction and a clamp of its sign.
 
     With ``NEAREST``, half an LSB of ``fmt`` is folded into the constant: ``floor((max(0, K - v)
@@ -104,6 +104,9 @@ def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name):
     rounding : Rounding
     name : str
         Prefix of the signals created.
+    stage : callable, optional
+        Takes the signed difference and returns it one register column later, to put the
+        subtraction and the clamp in different columns; the result is then that much later.
 
     Returns
     -------
@@ -118,6 +121,8 @@ def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name):
     difference_ = C(minuend + increment) - value
     difference = Signal(difference_.shape(), name=f"{name}_difference")
     m.d.comb += difference.eq(difference_)
+    if stage is not None:
+        difference = stage(difference)
     # The bits that reach the result; those above them up to the sign are zero whenever the
     # sign is clear, and the low ones are dropped by the rounding.
     start = max(shift, 0)

@@ -47,8 +47,8 @@ def latency(config):
     One register column after the clamp and after every multiplication with
     ``registers="every"``, or the output register alone with ``"single"``; plus
     ``mul_input_regs + mul_output_regs`` columns around every multiplication, plus the latency
-    of the DSP multipliers with ``multiplier="ecp5"``, plus one column before the output
-    rounding with ``split_adders``.
+    of the DSP multipliers with ``multiplier="ecp5"``, plus with ``split_adders`` one column
+    between the subtraction of ``t`` and its clamp and one before the output rounding.
     """
     pipeline = config.pipeline
     count = multiplications(config)
@@ -57,7 +57,7 @@ def latency(config):
     if pipeline.multiplier != "generic":
         columns += sum(multiplier_latency(a_width, b_width, pipeline.multiplier)
                        for a_width, b_width in variable_multiplications(config).values())
-    return columns + int(pipeline.split_adders)
+    return columns + 2 * int(pipeline.split_adders)
 
 
 class LobeUnit(wiring.Component):
@@ -66,7 +66,8 @@ class LobeUnit(wiring.Component):
     Stages, each a column of registers that all update when the pipeline is not stalled:
 
     * the clamp of ``cos`` to [0, 1] and ``d = 1 - c``;
-    * the multiplication ``m = d * n``, then ``t = max(0, 1 - m / g)`` re-quantized;
+    * the multiplication ``m = d * n``, then ``t = max(0, 1 - m / g)`` re-quantized (with
+      ``split_adders``, a column for the subtraction and one for the clamp);
     * ``k`` squarings, each re-quantized;
     * if normalization is enabled, the multiplications by ``n + A`` and by the constant
       ``1/B``;
@@ -235,9 +236,17 @@ class LobeUnit(wiring.Component):
 
         # t = max(0, 1 - m / g) re-quantized, reading m's code at t_full's fraction bits (that
         # is m / g): one subtraction from 1.0 (plus t's rounding increment) and a sign clamp.
+        def register_difference(difference):
+            # With split_adders, the subtraction's carry chain and the sign clamp, whose fan-out
+            # is the width of t, get a column each.
+            nonlocal live
+            live = register({**live, "difference": difference}, "t_sub")
+            return live.pop("difference")
         live["s"] = requantize_difference(m, config.t_full_format.one, live.pop("m"),
                                           config.t_full_format.frac_bits, config.t.fmt,
-                                          config.t.rounding, name="t")
+                                          config.t.rounding, name="t",
+                                          stage=register_difference if pipeline.split_adders
+                                          else None)
         if not config.normalization.enabled:
             live.pop("n", None)
         elif n_const is None:

@@ -169,12 +169,13 @@ class Pipeline:
     split_adders : bool
         A register column before the output rounding, so that its carry chain does not share a
         column with the one before it (the rounding of the last squaring, or the products of
-        the normalization); one cycle more.
+        the normalization), and one between the subtraction ``1 - m / g`` and its clamp to
+        0; two cycles more.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
     and ``* 1/B``; those by constants (``n_const``, ``1/B``) are shifts and adds but count
     alike. With ``M`` multipliers the latency is ``(1 + M if "every" else 1)
-    + (mul_input_regs + mul_output_regs) * M + split_adders`` cycles, plus the DSP latency of
+    + (mul_input_regs + mul_output_regs) * M + 2 split_adders`` cycles, plus the DSP latency of
     each multiplication of two variables with ``"ecp5"`` (:func:`fxshade.hdl.lobe.latency`).
     """
     registers: str = "every"

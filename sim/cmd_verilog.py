@@ -25,7 +25,8 @@ def add_arguments(parser):
                        help="multiplications of two variables as inferred a * b (generic) or "
                             "as ECP5 MULT18X18D blocks with their registers")
     group.add_argument("--split-adders", action="store_const", const=True,
-                       help="a register column before the output rounding (one cycle more)")
+                       help="register columns before the output rounding and the clamp of t "
+                            "(two cycles more)")
     add_config_arguments(parser)
 
 

@@ -407,12 +407,12 @@ def test_rejects_other_configs():
 
 
 @pytest.mark.parametrize("name", ["split-adders", "single-split-adders", "norm-split-adders"])
-def test_split_adders_adds_one_column(name):
-    """``split_adders`` costs exactly one cycle, which the declared latency counts."""
+def test_split_adders_adds_two_columns(name):
+    """``split_adders`` costs exactly two cycles, which the declared latency counts."""
     config = small_config(**SPREAD[name])
     plain = config.replace(pipeline=Pipeline(**{**config.pipeline.to_dict(),
                                                 "split_adders": False}))
-    assert latency(config) == latency(plain) + 1
+    assert latency(config) == latency(plain) + 2
     samples = corner_inputs(config)
     record = run_stream(config, samples, rng=np.random.default_rng(7))
     check_stream(config, samples, record)
