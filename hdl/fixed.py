@@ -4,7 +4,7 @@ Every helper here takes its widths from :class:`~fxshade.model.fixed.FixedFormat
 the configuration; none computes a width of its own beyond Amaranth's exact arithmetic.
 """
 
-from amaranth.hdl import C, Cat, Mux, Signal, signed, unsigned
+from amaranth.hdl import C, Cat, Signal, signed, unsigned
 
 from fxshade.model.fixed import Rounding
 
@@ -132,5 +132,8 @@ def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name, 
     if stop < len(difference) - 1:
         _name_unused(m, difference[stop:-1], f"{name}_high")
     magnitude = narrow(difference[start:stop].as_unsigned() << max(-shift, 0), fmt.word_bits)
-    m.d.comb += result.eq(Mux(difference[-1], 0, magnitude))
+    # An AND with the inverted sign rather than a multiplexer to 0: Yosys would map the latter
+    # onto the register's synchronous reset, which on ECP5 shares its LUT with the clock enable
+    # and so puts the pipeline's stall on the path.
+    m.d.comb += result.eq(magnitude & ~difference[-1].replicate(fmt.word_bits))
     return result
