@@ -9,7 +9,8 @@ from .config import DatapathConfig
 from .datapath import evaluate
 from .reference import seed_exact
 
-__all__ = ["ErrorBound", "error_ulp", "error_bound", "lit_inputs", "EXHAUSTIVE_LIMIT"]
+__all__ = ["ErrorBound", "error_ulp", "error_bound", "lit_inputs", "lit_lengths",
+           "check_measurable", "EXHAUSTIVE_LIMIT", "MARGIN_BITS"]
 
 
 #: :func:`error_bound` enumerates every input when at most this many of them are lit (t > 0):
@@ -56,9 +57,36 @@ class ErrorBound:
                 "faithful": self.faithful}
 
 
+#: The error is measured in ``float64``: the output word and t's full precision must leave
+#: this many bits of margin below the 53 of a double, so that rounding noise stays under
+#: ``2**-MARGIN_BITS`` ulp.
+MARGIN_BITS = 11
+
+
+def check_measurable(config):
+    """Raise a ValueError unless ``float64`` measures the configuration's error to
+    ``2**-MARGIN_BITS`` ulp: ``out.word_bits`` and ``cos.frac_bits + n.frac_bits + k`` at most
+    ``53 - MARGIN_BITS``."""
+    limit = 53 - MARGIN_BITS
+    if config.out.fmt.word_bits > limit:
+        raise ValueError(f"the error of an output of {config.out.fmt.word_bits} bits cannot be "
+                         f"measured in float64: out.word_bits must be at most {limit}")
+    if config.t_full_format.frac_bits > limit:
+        raise ValueError(f"the error cannot be measured in float64 when t has "
+                         f"{config.t_full_format.frac_bits} exact fraction bits: "
+                         f"cos.frac_bits + n.frac_bits + squarings must be at most {limit}")
+
+
 def error_ulp(cos_code, n_code=None, config=None):
-    """``|y - exact|`` in output LSBs, elementwise, for the given inputs."""
+    """``|y - exact|`` in output LSBs, elementwise, for the given inputs.
+
+    Raises
+    ------
+    ValueError
+        If ``float64`` cannot resolve the error (see :func:`check_measurable`).
+    """
     config = DatapathConfig() if config is None else config
+    check_measurable(config)
     y = config.out.fmt.to_float(evaluate(cos_code, n_code, config))
     return np.abs(y - seed_exact(cos_code, n_code, config)) * (1 << config.out.fmt.frac_bits)
 
@@ -69,8 +97,13 @@ def _n_codes(config):
     return config.n.codes()
 
 
-def _lit_lengths(config, n_codes):
-    """For each n code, how many d codes keep t > 0 (d = 0, 1, ... up to that count - 1)."""
+def lit_lengths(config, n_codes):
+    """For each n code, how many d codes keep t > 0 (d = 0, 1, ... up to that count - 1).
+
+    Beyond them ``d n`` reaches 1.0 at t's full precision, t clamps to 0 and the output is
+    exactly 0.
+    """
+    n_codes = np.asarray(n_codes, dtype=np.int64)
     one_t = config.t_full_format.one
     one_c = config.cos.one
     return np.where(n_codes > 0,
@@ -79,7 +112,7 @@ def _lit_lengths(config, n_codes):
 
 def lit_inputs(config):
     """How many inputs with 0 <= c <= 1 have t > 0: the work of an exhaustive bound."""
-    return int(_lit_lengths(config, _n_codes(config)).sum())
+    return int(lit_lengths(config, _n_codes(config)).sum())
 
 
 def _lit_pairs(config, n_block):
@@ -88,7 +121,7 @@ def _lit_pairs(config, n_block):
     Where ``t = 0`` (``d n >= 1.0`` at t's full precision) the output is exactly 0 and so is
     the exact value: those inputs have no error and need not be evaluated.
     """
-    lengths = _lit_lengths(config, n_block)
+    lengths = lit_lengths(config, n_block)
     n = np.repeat(n_block, lengths)
     # d counts 0, 1, ... within each n's run.
     starts = np.cumsum(lengths) - lengths
@@ -114,6 +147,7 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0)
     ErrorBound
     """
     config = DatapathConfig() if config is None else config
+    check_measurable(config)
     n_count = 1 if config.n_const is not None else 1 << config.n.word_bits
     total = (1 << config.cos.word_bits) * n_count
     worst = (-1.0, 0, 0)
@@ -126,7 +160,7 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0)
         weight_bottom = 1 - config.cos.min_code
         n_codes = _n_codes(config)
         # Blocks of n codes of about 4 M lit pairs each.
-        ends = np.cumsum(_lit_lengths(config, n_codes))
+        ends = np.cumsum(lit_lengths(config, n_codes))
         cuts = np.searchsorted(ends, np.arange(1, ends[-1] // (1 << 22) + 1) * (1 << 22))
         bounds = np.unique(np.concatenate([[0], np.minimum(cuts + 1, len(n_codes)),
                                             [len(n_codes)]]))

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import DatapathConfig
-from .error import ErrorBound, error_bound, error_ulp, lit_inputs
+from .error import ErrorBound, error_bound, error_ulp, lit_inputs, lit_lengths
 from .datapath import evaluate
 from .reference import blinn, lyon, schlick, seed
 
@@ -50,16 +50,9 @@ def default_exponents(config):
 
 
 def support_sizes(config, n_codes):
-    """How many cos codes, from c = 1 down, are lit (``t > 0``), for each n code.
-
-    Below them ``d n`` reaches 1.0 at t's full precision, ``t`` clamps to 0 and the output is
-    exactly 0.
-    """
-    one_t = config.t_full_format.one
-    n_codes = np.asarray(n_codes, dtype=np.int64)
-    return np.where(n_codes > 0, np.minimum(config.cos.one,
-                                            (one_t - 1) // np.maximum(n_codes, 1)),
-                    config.cos.one) + 1
+    """How many cos codes, from c = 1 down, are lit (``t > 0``), for each n code: the
+    :func:`~fxshade.model.error.lit_lengths` of the configuration."""
+    return lit_lengths(config, n_codes)
 
 
 def quantization_error(config=None, *, budget=QUANTIZATION_BUDGET, seed=0):

@@ -72,9 +72,10 @@ def seed_exact(cos_code, n_code=None, config=None):
     """The exact real value of the configured lobe on quantized inputs.
 
     This is what :func:`~fxshade.model.evaluate` approximates: the same clamps, the real
-    ``t**g`` and the real factor ``(n + A) / B``, with no intermediate rounding. In ``float64``
-    ``t`` is exact (its bits fit 53) and the squarings add at most ``k`` relative roundings of
-    ``2**-53``, far below any output LSB.
+    ``t**g`` and the real factor ``(n + A) / B``, with no intermediate rounding, in
+    ``float64``. ``t`` is exact while ``cos.frac_bits + n.frac_bits + k <= 52``; the squarings
+    add at most ``k`` relative roundings of ``2**-53``. :func:`~fxshade.model.error.error_ulp`
+    refuses configurations where that is not far below an output LSB.
 
     Returns
     -------

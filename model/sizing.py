@@ -30,7 +30,7 @@ import numpy as np
 
 from .config import DatapathConfig, Stage
 from .datapath import evaluate
-from .error import error_bound
+from .error import check_measurable, error_bound
 from .reference import seed_exact
 from .fixed import FixedFormat, Rounding
 
@@ -94,8 +94,9 @@ class SizingGoal:
         if isinstance(self.max_guard, bool) or not isinstance(self.max_guard, int) \
                 or not 0 <= self.max_guard <= 24:
             raise ValueError(f"max_guard must be an int in [0, 24], not {self.max_guard!r}")
-        # Validates n_bits, cos_frac, squarings and the normalization.
-        self.base_config()
+        # Validates n_bits, cos_frac, squarings and the normalization, and that the error
+        # can be measured.
+        check_measurable(self.base_config())
 
     def base_config(self):
         """The datapath with t exact and every squaring at ``out_frac + max_guard`` bits."""

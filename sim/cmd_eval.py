@@ -3,6 +3,7 @@
 import numpy as np
 
 from fxshade.model import blinn, evaluate, schlick, seed_exact
+from fxshade.model.error import check_measurable
 from .cliconfig import add_config_arguments, config_from_args
 
 HELP = "evaluate the unit at one (cos, n) and compare it with the exact and float lobes"
@@ -27,6 +28,11 @@ def run(args):
     y_code = int(evaluate(np.int64(cos_code), np.int64(n_code), config))
     y = float(config.out.fmt.to_float(y_code))
     exact = float(seed_exact(np.int64(cos_code), np.int64(n_code), config))
+    try:
+        check_measurable(config)
+        error = f"{(y - exact) / config.out.fmt.lsb:+.4f} ulp"
+    except ValueError as reason:
+        error = f"not shown: {reason}"
     c = float(config.cos.to_float(cos_code))
     n = float(config.n.to_float(n_code))
     norm = config.normalization
@@ -37,7 +43,7 @@ def run(args):
         ("y code", f"{y_code}  (in {config.out.fmt})"),
         ("y", f"{y:.10g}"),
         ("exact", f"{exact:.10g}"),
-        ("error", f"{(y - exact) / config.out.fmt.lsb:+.4f} ulp"),
+        ("error", error),
         ("blinn", f"{float(blinn(c, n)) * factor:.10g}"),
         ("schlick", f"{float(schlick(c, n)) * factor:.10g}"),
     ]

@@ -60,3 +60,14 @@ def test_sampled_when_too_large():
     config = DatapathConfig.from_widths(cos_frac=12, n_bits=10)
     bound = error_bound(config, limit=1000, samples=50_000)
     assert not bound.exhaustive and bound.inputs == 50_000 and bound.faithful
+
+
+def test_refuses_what_float64_cannot_measure():
+    wide_out = DatapathConfig.from_widths(out_frac=60, internal_frac=100, n_bits=4, cos_frac=12)
+    with pytest.raises(ValueError, match="out.word_bits must be at most 42"):
+        error_bound(wide_out)
+    with pytest.raises(ValueError, match="out.word_bits must be at most 42"):
+        error_ulp(4062, 1, wide_out)
+    wide_t = DatapathConfig.from_widths(cos_frac=40, n_frac=2, n_bits=8)
+    with pytest.raises(ValueError, match="squarings must be at most 42"):
+        error_ulp(1, 1, wide_t)
