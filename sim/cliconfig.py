@@ -4,7 +4,8 @@
 no ``--config``, the flags modify the default configuration.
 """
 
-from fxshade.model import DatapathConfig, NormKind, Rounding
+from fxshade.model import DatapathConfig, FixedFormat, Normalization, NormKind, Rounding, Stage
+from fxshade.model.fixed import MAX_CODE_BITS
 
 __all__ = ["add_config_arguments", "config_from_args"]
 
@@ -44,44 +45,77 @@ _WIDTH_FLAGS = ("cos_frac", "n_bits", "n_frac", "t_frac", "internal_frac", "roun
                 "recip_frac", "n_const")
 
 
-def _summary(config):
-    """The few numbers of ``config`` that :meth:`DatapathConfig.from_widths` takes."""
-    squares = config.squares
-    norm = config.normalization
-    return {
-        "cos_frac": config.cos.frac_bits,
-        "n_bits": config.n.word_bits,
-        "n_frac": config.n.frac_bits,
-        "t_frac": config.t.fmt.frac_bits,
-        "internal_frac": squares[0].fmt.frac_bits,
-        "rounding": squares[0].rounding.value,
-        "out_frac": config.out.fmt.frac_bits,
-        "out_rounding": config.out.rounding.value,
-        "squarings": len(squares),
-        "normalization": norm.kind.value,
-        "norm_a": norm.a if norm.kind.value == "custom" else None,
-        "norm_b": norm.b if norm.kind.value == "custom" else None,
-        "recip_frac_bits": norm.recip_frac_bits,
-        "n_const": config.n_const,
-    }
+def _stage(stage, frac=None, rounding=None):
+    """``stage`` with new fraction bits (its integer bits kept) and/or rounding."""
+    fmt = stage.fmt
+    if frac is not None:
+        fmt = FixedFormat(fmt.signed, fmt.word_bits - fmt.frac_bits + frac, frac)
+    return Stage(fmt, stage.rounding if rounding is None else rounding)
+
+
+def _check_range(flag, value, low, high):
+    if not low <= value <= high:
+        raise ValueError(f"{flag} must lie in [{low}, {high}], not {value}")
 
 
 def config_from_args(args):
-    """The configuration that ``--config`` and the width flags describe."""
+    """The configuration that ``--config`` and the width flags describe.
+
+    Each flag changes only what it names in the loaded (or default) configuration; the other
+    stages keep their own widths and roundings. A t that was exact stays exact when the cos
+    or n fraction bits or the squarings change, and the output grows integer bits when the
+    normalization needs them.
+    """
     base = DatapathConfig.load(args.config) if args.config else DatapathConfig()
     given = {name: getattr(args, name) for name in _WIDTH_FLAGS
              if getattr(args, name, None) is not None}
     if not given:
         return base
-    widths = _summary(base)
-    renames = {"norm": "normalization", "recip_frac": "recip_frac_bits"}
-    for name, value in given.items():
-        widths[renames.get(name, name)] = value
-    if "t_frac" not in given and ("cos_frac" in given or "n_frac" in given
-                                  or "squarings" in given):
-        widths["t_frac"] = None
-    if "rounding" in given and "out_rounding" not in given:
-        widths["out_rounding"] = None
-    if widths["normalization"] != "custom":
-        widths["norm_a"] = widths["norm_b"] = None
-    return DatapathConfig.from_widths(**widths, pipeline=base.pipeline)
+    norm_kind = given.get("norm", base.normalization.kind.value)
+    if ("norm_a" in given or "norm_b" in given) and norm_kind != "custom":
+        raise ValueError("--norm-a and --norm-b go with --norm custom")
+    t_was_exact = base.t.fmt.frac_bits == base.t_full_format.frac_bits
+    changes = {}
+    cos, n = base.cos, base.n
+    if "cos_frac" in given:
+        _check_range("--cos-frac", given["cos_frac"], 1, 60 - cos.int_bits - int(cos.signed))
+        cos = FixedFormat(cos.signed, cos.word_bits - cos.frac_bits + given["cos_frac"],
+                          given["cos_frac"])
+    if "n_bits" in given or "n_frac" in given:
+        n_bits = given.get("n_bits", n.word_bits)
+        _check_range("--n-bits", n_bits, 1, 61)
+        n_frac = given.get("n_frac", min(n.frac_bits, n_bits))
+        _check_range("--n-frac", n_frac, 0, n_bits)
+        n = FixedFormat(False, n_bits, n_frac)
+    changes.update(cos=cos, n=n)
+    squares = list(base.squares)
+    if "squarings" in given:
+        _check_range("--squarings", given["squarings"], 1, 6)
+        squares = (squares + [squares[-1]] * 6)[:given["squarings"]]
+    rounding = given.get("rounding")
+    if "internal_frac" in given:
+        _check_range("--internal-frac", given["internal_frac"], 1, 512)
+    squares = [_stage(stage, given.get("internal_frac"), rounding) for stage in squares]
+    t_frac = given.get("t_frac")
+    if t_frac is None and t_was_exact:
+        k = len(squares)
+        t_frac = cos.frac_bits + n.frac_bits + k
+    if t_frac is not None:
+        _check_range("--t-frac", t_frac, 1, 512)
+    changes.update(t=_stage(base.t, t_frac, rounding), squares=tuple(squares))
+    out = _stage(base.out, given.get("out_frac"), given.get("out_rounding", rounding))
+    if "norm" in given or "norm_a" in given or "norm_b" in given or "recip_frac" in given:
+        changes["normalization"] = Normalization(
+            norm_kind,
+            a=given.get("norm_a", base.normalization.a) if norm_kind == "custom" else None,
+            b=given.get("norm_b", base.normalization.b) if norm_kind == "custom" else None,
+            recip_frac_bits=given.get("recip_frac", base.normalization.recip_frac_bits))
+    if "n_const" in given:
+        changes["n_const"] = given["n_const"]
+    # The output's word first as wide as allowed, then as narrow as its largest value needs
+    # (never narrower than it was).
+    wide = base.replace(**changes, out=Stage(
+        FixedFormat(False, MAX_CODE_BITS - 1, out.fmt.frac_bits), out.rounding))
+    needed = max(wide.max_out_code.bit_length(), out.fmt.frac_bits + 1, out.fmt.word_bits
+                 if "out_frac" not in given else 0)
+    return wide.replace(out=Stage(FixedFormat(False, needed, out.fmt.frac_bits), out.rounding))

@@ -33,7 +33,7 @@ def test_eval_rejects_bad_input(capsys):
     assert main(["eval", "--cos", "0.5", "--n", "1024"]) == 2
     assert "--n must lie in [0.0, 1023.0]" in capsys.readouterr().err
     assert main(["eval", "--cos", "0.5", "--n", "3", "--cos-frac", "0"]) == 2
-    assert "cos_frac must lie in" in capsys.readouterr().err
+    assert "--cos-frac must lie in [1, 58], not 0" in capsys.readouterr().err
 
 
 def test_config_file_and_flags(tmp_path):
@@ -105,3 +105,32 @@ def test_bench_runs_and_agrees_on_inputs(capsys):
     assert main(["bench", "--count", "20000", "--repeat", "1",
                  "--distribution", "uniform"]) == 0
     assert "model / fxpmath" in capsys.readouterr().out
+
+
+def test_flags_change_only_what_they_name(tmp_path):
+    from fxshade.model import FixedFormat, Stage
+    from fxshade.sim.cliconfig import config_from_args
+    mixed = DatapathConfig(
+        cos=FixedFormat(True, 20, 16),
+        t=Stage(FixedFormat(False, 21, 20), "truncate"),
+        squares=(Stage(FixedFormat(False, 23, 22), "nearest"),
+                 Stage(FixedFormat(False, 19, 18), "truncate"),
+                 Stage(FixedFormat(False, 21, 20), "nearest"),
+                 Stage(FixedFormat(False, 17, 16), "truncate")))
+    path = tmp_path / "mixed.json"
+    mixed.save(path)
+
+    def load(*flags):
+        return config_from_args(build_parser().parse_args(
+            ["eval", "--cos", "0.9", "--n", "3", "--config", str(path), *flags]))
+    assert load() == mixed
+    assert load("--out-frac", "16") == mixed
+    narrower = load("--cos-frac", "12")
+    assert narrower.cos == FixedFormat(True, 16, 12) and narrower.squares == mixed.squares
+    assert narrower.t.fmt.frac_bits == 16 and narrower.t.rounding.value == "truncate"
+    seeded = load("--norm", "seed")
+    assert seeded.squares == mixed.squares and seeded.out.fmt.int_bits == 6
+    with pytest.raises(ValueError, match="--norm-a and --norm-b go with --norm custom"):
+        load("--norm-a", "3")
+    with pytest.raises(ValueError, match="--squarings must lie in \\[1, 6\\]"):
+        load("--squarings", "0")
