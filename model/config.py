@@ -112,7 +112,8 @@ class Normalization:
             raise ValueError(f"normalization.a must be >= 0, not {self.a}")
         if self.b <= 0:
             raise ValueError(f"normalization.b must be > 0, not {self.b}")
-        if not isinstance(self.recip_frac_bits, int) or not 1 <= self.recip_frac_bits <= 64:
+        if isinstance(self.recip_frac_bits, bool) or not isinstance(self.recip_frac_bits, int) \
+                or not 1 <= self.recip_frac_bits <= 64:
             raise ValueError(f"normalization.recip_frac_bits must be an int in [1, 64], "
                              f"not {self.recip_frac_bits!r}")
         if self.enabled and self.recip_code == 0:

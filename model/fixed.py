@@ -262,4 +262,7 @@ class FixedFormat:
         if not isinstance(data, dict) or set(data) != {"signed", "word_bits", "frac_bits"}:
             raise ValueError(f"{name} must be an object with exactly the keys signed, "
                              f"word_bits and frac_bits, not {data!r}")
-        return cls(data["signed"], data["word_bits"], data["frac_bits"])
+        try:
+            return cls(data["signed"], data["word_bits"], data["frac_bits"])
+        except (TypeError, ValueError) as error:
+            raise type(error)(f"{name}.{error}") from None

@@ -76,6 +76,10 @@ def run_bench(config=None, count=1 << 22, seed=0, repeat=3, fxp_count=None,
         ``fxpmath``.
     """
     config = DatapathConfig() if config is None else config
+    for name, value in (("count", count), ("repeat", repeat), ("fxp_count", fxp_count)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                                  or value < 1):
+            raise ValueError(f"{name} must be an int >= 1, not {value!r}")
     if distribution not in DISTRIBUTIONS:
         raise ValueError(f"distribution must be one of {', '.join(DISTRIBUTIONS)}, "
                          f"not {distribution!r}")

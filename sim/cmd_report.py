@@ -26,6 +26,8 @@ def add_arguments(parser):
 def run(args):
     from .report import ReportPlan, build_report
     config = config_from_args(args)
+    if args.jobs is not None and args.jobs < 1:
+        raise ValueError(f"--jobs must be an int >= 1, not {args.jobs}")
     build_report(args.output, plan=ReportPlan(quick=args.quick, grid=args.grid), config=config,
                  progress=not args.no_progress, jobs=args.jobs)
     print(os.path.join(args.output, "report.html"))

@@ -4,7 +4,9 @@ import json
 import os
 
 from fxshade.model import Pipeline
+
 from .cliconfig import add_config_arguments, config_from_args
+from .vectors import atomic_write
 
 HELP = "write the lobe unit as Verilog (NAME.v) and its interface description (NAME.json)"
 
@@ -44,10 +46,9 @@ def run(args):
         raise ValueError(f"--output must name a .v file, not {args.output!r}")
     name = args.name if args.name is not None else os.path.basename(stem)
     verilog_text, sidecar = verilog(config, name=name)
-    with open(args.output, "w", encoding="utf-8") as file:
-        file.write(verilog_text)
-    with open(stem + ".json", "w", encoding="utf-8") as file:
-        file.write(json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
+    atomic_write(args.output, lambda file: file.write(verilog_text), make_folder=True)
+    atomic_write(stem + ".json", lambda file: file.write(
+        json.dumps(sidecar, indent=2, sort_keys=True) + "\n"))
     print(f"wrote {args.output} and {stem}.json: module {name}, latency "
           f"{sidecar['latency_cycles']} cycles, max error {sidecar['max_error_ulp']:.4g} ulp")
     return 0

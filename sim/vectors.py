@@ -7,7 +7,7 @@ import numpy as np
 
 from fxshade.model import DatapathConfig, evaluate
 
-__all__ = ["random_inputs", "exhaustive_inputs", "write_csv", "write_hex"]
+__all__ = ["random_inputs", "exhaustive_inputs", "write_csv", "write_hex", "atomic_write"]
 
 
 def random_inputs(config, count, seed):
@@ -20,6 +20,8 @@ def random_inputs(config, count, seed):
     """
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise ValueError(f"count must be an int >= 1, not {count!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0, not {seed!r}")
     rng = np.random.default_rng(seed)
     if config.n_const is not None:
         n = np.full(count, config.n_const, dtype=np.int64)
@@ -45,9 +47,17 @@ def exhaustive_inputs(config):
     return np.tile(cos_codes, len(n_codes)), np.repeat(n_codes, len(cos_codes))
 
 
-def _atomic_write(path, write):
-    """Write through a temporary file in the same folder: nothing half-written is left."""
+def atomic_write(path, write, *, make_folder=False, name="--output"):
+    """Write through a temporary file in the same folder: nothing half-written is left.
+
+    ``write(file)`` fills the text file. With ``make_folder``, a missing folder is created;
+    otherwise it raises a ValueError naming ``name``.
+    """
     folder = os.path.dirname(os.path.abspath(path))
+    if make_folder:
+        os.makedirs(folder, exist_ok=True)
+    elif not os.path.isdir(folder):
+        raise ValueError(f"{name}: the folder of {path!r} does not exist")
     handle, temporary = tempfile.mkstemp(dir=folder, prefix=".fxshade-", suffix=".tmp")
     try:
         with os.fdopen(handle, "w", encoding="ascii", newline="\n") as file:
@@ -69,7 +79,7 @@ def write_csv(path, cos, n, y):
             block = np.stack([cos[start:start + _BLOCK], n[start:start + _BLOCK],
                               y[start:start + _BLOCK]], axis=1)
             np.savetxt(file, block, fmt="%d", delimiter=",")
-    _atomic_write(path, write)
+    atomic_write(path, write)
 
 
 def _hex_lines(codes, fmt):
@@ -91,7 +101,7 @@ def write_hex(stem, cos, n, y, config):
         def write(file, codes=codes, fmt=fmt):
             for start in range(0, len(codes), _BLOCK):
                 file.write(_hex_lines(codes[start:start + _BLOCK], fmt))
-        _atomic_write(path, write)
+        atomic_write(path, write)
         paths.append(path)
     return paths
 

@@ -134,3 +134,31 @@ def test_flags_change_only_what_they_name(tmp_path):
         load("--norm-a", "3")
     with pytest.raises(ValueError, match="--squarings must lie in \\[1, 6\\]"):
         load("--squarings", "0")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["bench", "--repeat", "0"], "repeat must be an int >= 1, not 0"),
+    (["bench", "--count", "-1"], "count must be an int >= 1, not -1"),
+    (["bench", "--fxp-count", "-3"], "fxp_count must be an int >= 1, not -3"),
+    (["vectors", "--count", "5", "--seed", "-1", "-o", "unused.csv"],
+     "seed must be an int >= 0, not -1"),
+    (["vectors", "--count", "5", "-o", "/nonexistent-folder/x.csv"],
+     "--output: the folder of '/nonexistent-folder/x.csv' does not exist"),
+    (["report", "--jobs", "-2", "-o", "unused"], "--jobs must be an int >= 1, not -2"),
+])
+def test_bad_arguments_name_the_parameter(argv, message, capsys):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_verilog_creates_the_output_folder(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["verilog", "--cos-frac", "6", "--n-bits", "4", "-o", "build/lobe.v"]) == 0
+    assert sorted(os.listdir(tmp_path / "build")) == ["lobe.json", "lobe.v"]
+
+
+def test_config_file_errors_name_the_field(tmp_path, capsys):
+    path = tmp_path / "bad.json"
+    path.write_text('{"cos": {"signed": true, "word_bits": 18.0, "frac_bits": 16}}')
+    assert main(["eval", "--cos", "0.5", "--n", "3", "--config", str(path)]) == 2
+    assert "cos.word_bits must be an int, not 18.0" in capsys.readouterr().err
