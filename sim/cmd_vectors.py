@@ -3,7 +3,7 @@
 import os
 
 from .cliconfig import add_config_arguments, config_from_args
-from .vectors import exhaustive_inputs, golden, random_inputs, write_csv, write_hex
+from .vectors import exhaustive_blocks, golden_blocks, random_inputs, write_csv, write_hex
 
 HELP = "write golden (cos_code, n_code, y_code) vectors as CSV or $readmemh hex files"
 
@@ -27,15 +27,14 @@ def run(args):
     config = config_from_args(args)
     fmt = args.format or ("hex" if args.output.endswith((".hex", ".mem")) else "csv")
     if args.exhaustive:
-        cos, n = exhaustive_inputs(config)
+        blocks = exhaustive_blocks(config)
     else:
-        cos, n = random_inputs(config, args.count, args.seed)
-    y = golden(config, cos, n)
+        blocks = [random_inputs(config, args.count, args.seed)]
+    blocks = golden_blocks(config, blocks)
     if fmt == "csv":
-        write_csv(args.output, cos, n, y)
-        print(f"wrote {len(y)} vectors to {args.output}")
+        rows = write_csv(args.output, blocks)
+        print(f"wrote {rows} vectors to {args.output}")
     else:
-        stem = os.path.splitext(args.output)[0]
-        paths = write_hex(stem, cos, n, y, config)
-        print(f"wrote {len(y)} vectors to {', '.join(paths)}")
+        paths, rows = write_hex(os.path.splitext(args.output)[0], blocks, config)
+        print(f"wrote {rows} vectors to {', '.join(paths)}")
     return 0

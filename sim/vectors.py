@@ -1,5 +1,6 @@
 """Golden vectors: inputs and the model's outputs, for users' own test benches."""
 
+import contextlib
 import os
 import tempfile
 
@@ -7,7 +8,8 @@ import numpy as np
 
 from fxshade.model import DatapathConfig, evaluate
 
-__all__ = ["random_inputs", "exhaustive_inputs", "write_csv", "write_hex", "atomic_write"]
+__all__ = ["random_inputs", "exhaustive_blocks", "exhaustive_inputs", "golden_blocks",
+           "write_csv", "write_hex", "atomic_files", "atomic_write"]
 
 
 def random_inputs(config, count, seed):
@@ -39,47 +41,80 @@ def random_inputs(config, count, seed):
     return cos.astype(np.int64), n
 
 
-def exhaustive_inputs(config):
-    """Every cos code times every n code (or ``n_const``), cos varying fastest."""
+def exhaustive_blocks(config, rows=1 << 20):
+    """Every cos code times every n code (or ``n_const``), cos varying fastest, as ``(cos, n)``
+    blocks of whole rows of about ``rows`` pairs, so that memory stays bounded."""
     n_codes = (np.array([config.n_const]) if config.n_const is not None
                else config.n.codes())
     cos_codes = config.cos.codes()
-    return np.tile(cos_codes, len(n_codes)), np.repeat(n_codes, len(cos_codes))
+    per_block = max(1, rows // len(cos_codes))
+    for start in range(0, len(n_codes), per_block):
+        block = n_codes[start:start + per_block]
+        yield np.tile(cos_codes, len(block)), np.repeat(block, len(cos_codes))
+
+
+def exhaustive_inputs(config):
+    """Every cos code times every n code (or ``n_const``), cos varying fastest."""
+    cos, n = zip(*exhaustive_blocks(config))
+    return np.concatenate(cos), np.concatenate(n)
+
+
+def golden_blocks(config, blocks):
+    """``(cos, n, y)`` for each ``(cos, n)`` block, ``y`` the model's outputs."""
+    for cos, n in blocks:
+        yield cos, n, evaluate(cos, n, config)
+
+
+@contextlib.contextmanager
+def atomic_files(paths, *, make_folder=False, name="--output"):
+    """Text files that appear under ``paths`` only if the block completes: each is written
+    as a temporary file in its folder and renamed at the end, so nothing half-written is left.
+
+    With ``make_folder``, missing folders are created; otherwise they raise a ValueError
+    naming ``name``.
+    """
+    temporaries, files = [], []
+    try:
+        for path in paths:
+            folder = os.path.dirname(os.path.abspath(path))
+            if make_folder:
+                os.makedirs(folder, exist_ok=True)
+            elif not os.path.isdir(folder):
+                raise ValueError(f"{name}: the folder of {path!r} does not exist")
+            handle, temporary = tempfile.mkstemp(dir=folder, prefix=".fxshade-", suffix=".tmp")
+            temporaries.append(temporary)
+            files.append(os.fdopen(handle, "w", encoding="ascii", newline="\n"))
+        yield files
+        for file in files:
+            file.close()
+        for temporary, path in zip(temporaries, paths):
+            os.replace(temporary, path)
+        temporaries = []
+    finally:
+        for file in files:
+            file.close()
+        for temporary in temporaries:
+            os.unlink(temporary)
 
 
 def atomic_write(path, write, *, make_folder=False, name="--output"):
-    """Write through a temporary file in the same folder: nothing half-written is left.
-
-    ``write(file)`` fills the text file. With ``make_folder``, a missing folder is created;
-    otherwise it raises a ValueError naming ``name``.
-    """
-    folder = os.path.dirname(os.path.abspath(path))
-    if make_folder:
-        os.makedirs(folder, exist_ok=True)
-    elif not os.path.isdir(folder):
-        raise ValueError(f"{name}: the folder of {path!r} does not exist")
-    handle, temporary = tempfile.mkstemp(dir=folder, prefix=".fxshade-", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="ascii", newline="\n") as file:
-            write(file)
-        os.replace(temporary, path)
-    except BaseException:
-        os.unlink(temporary)
-        raise
+    """Write one text file through :func:`atomic_files`; ``write(file)`` fills it."""
+    with atomic_files([path], make_folder=make_folder, name=name) as (file,):
+        write(file)
 
 
-_BLOCK = 1 << 18
-
-
-def write_csv(path, cos, n, y):
-    """Write ``cos_code,n_code,y_code`` rows of signed decimal integers."""
-    def write(file):
+def write_csv(path, blocks):
+    """Write ``cos_code,n_code,y_code`` rows of signed decimal integers from ``(cos, n, y)``
+    blocks. Returns the number of rows."""
+    rows = 0
+    with atomic_files([path]) as (file,):
         file.write("cos_code,n_code,y_code\n")
-        for start in range(0, len(cos), _BLOCK):
-            block = np.stack([cos[start:start + _BLOCK], n[start:start + _BLOCK],
-                              y[start:start + _BLOCK]], axis=1)
-            np.savetxt(file, block, fmt="%d", delimiter=",")
-    atomic_write(path, write)
+        for cos, n, y in blocks:
+            # Formatting Python ints is four times as fast as np.savetxt.
+            file.write("".join(f"{c},{k},{v}\n"
+                               for c, k, v in zip(cos.tolist(), n.tolist(), y.tolist())))
+            rows += len(y)
+    return rows
 
 
 def _hex_lines(codes, fmt):
@@ -88,24 +123,18 @@ def _hex_lines(codes, fmt):
     return "".join(f"{int(code) & mask:0{digits}x}\n" for code in codes)
 
 
-def write_hex(stem, cos, n, y, config):
-    """Write ``$readmemh`` files ``STEM_cos.hex``, ``STEM_n.hex`` and ``STEM_y.hex``.
+def write_hex(stem, blocks, config):
+    """Write ``$readmemh`` files ``STEM_cos.hex``, ``STEM_n.hex`` and ``STEM_y.hex`` from
+    ``(cos, n, y)`` blocks: one word a line, in two's complement of the port's width.
 
-    One word a line, in two's complement of the port's width. Returns the paths written.
+    Returns ``(paths, rows)``.
     """
-    paths = []
-    columns = [("cos", cos, config.cos), ("n", n, config.n), ("y", y, config.out.fmt)]
-    for name, codes, fmt in columns:
-        path = f"{stem}_{name}.hex"
-
-        def write(file, codes=codes, fmt=fmt):
-            for start in range(0, len(codes), _BLOCK):
-                file.write(_hex_lines(codes[start:start + _BLOCK], fmt))
-        atomic_write(path, write)
-        paths.append(path)
-    return paths
-
-
-def golden(config, cos, n):
-    """The model's outputs for the inputs."""
-    return evaluate(cos, n, config if config is not None else DatapathConfig())
+    paths = [f"{stem}_{name}.hex" for name in ("cos", "n", "y")]
+    formats = (config.cos, config.n, config.out.fmt)
+    rows = 0
+    with atomic_files(paths) as files:
+        for block in blocks:
+            for file, codes, fmt in zip(files, block, formats):
+                file.write(_hex_lines(codes, fmt))
+            rows += len(block[0])
+    return paths, rows

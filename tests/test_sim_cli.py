@@ -80,15 +80,15 @@ def test_vectors_exhaustive_hex(tmp_path):
     assert all(len(v) == 2 for v in cos_lines) and all(len(v) == 5 for v in y_lines)
 
 
-def test_vectors_leave_nothing_half_written(tmp_path, monkeypatch):
+def test_vectors_leave_nothing_half_written(tmp_path):
     import fxshade.sim.vectors as vectors
     path = tmp_path / "v.csv"
 
-    def broken(*args, **kwargs):
+    def blocks():
+        yield np.arange(3), np.arange(3), np.arange(3)
         raise RuntimeError("disk full")
-    monkeypatch.setattr(vectors.np, "savetxt", broken)
     with pytest.raises(RuntimeError):
-        vectors.write_csv(str(path), np.arange(3), np.arange(3), np.arange(3))
+        vectors.write_csv(str(path), blocks())
     assert os.listdir(tmp_path) == []
 
 
@@ -162,3 +162,12 @@ def test_config_file_errors_name_the_field(tmp_path, capsys):
     path.write_text('{"cos": {"signed": true, "word_bits": 18.0, "frac_bits": 16}}')
     assert main(["eval", "--cos", "0.5", "--n", "3", "--config", str(path)]) == 2
     assert "cos.word_bits must be an int, not 18.0" in capsys.readouterr().err
+
+
+def test_exhaustive_blocks_cover_every_input_once():
+    from fxshade.sim.vectors import exhaustive_blocks
+    config = DatapathConfig.from_widths(cos_frac=5, n_bits=6)
+    blocks = list(exhaustive_blocks(config, rows=1000))
+    assert len(blocks) > 1
+    pairs = [(c, k) for cos, n in blocks for c, k in zip(cos.tolist(), n.tolist())]
+    assert len(pairs) == len(set(pairs)) == (1 << 7) * 64
