@@ -45,10 +45,11 @@ def n_code_is_small(codes):
 
 
 def _flat(array, shape):
+    """``array`` broadcast to ``shape``, flattened; a single value becomes a stride-0 view."""
     if array.shape == shape:
         return np.ascontiguousarray(array).reshape(-1)
     if array.size == 1:
-        return array.reshape(-1)
+        return np.broadcast_to(array.reshape(1), (int(np.prod(shape)),))
     return np.broadcast_to(array, shape).reshape(-1)
 
 

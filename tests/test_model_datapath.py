@@ -231,3 +231,16 @@ def test_split_normalization_route(kwargs):
     n = np.concatenate([rng.integers(0, 1024, 4000), [1023, 1023, 0, 1]])
     y = evaluate(cos, n, config)
     assert y.tolist() == [reference_scalar(int(c), int(k), config) for c, k in zip(cos, n)]
+
+
+@pytest.mark.parametrize("config", [DatapathConfig(), DatapathConfig.from_widths(internal_frac=40)],
+                         ids=["uint64", "python-int"])
+def test_a_single_value_broadcasts_over_many_chunks(config):
+    size = 3 * 65536 + 17
+    n = np.arange(size) % 1024
+    cos = np.arange(size) % 65537
+    assert np.array_equal(evaluate(65000, n, config), evaluate(np.full(size, 65000), n, config))
+    assert np.array_equal(evaluate(cos, 9, config), evaluate(cos, np.full(size, 9), config))
+    assert np.array_equal(seed_exact(65000, n, config),
+                          seed_exact(np.full(size, 65000), n, config))
+    assert np.array_equal(seed_exact(cos, 9, config), seed_exact(cos, np.full(size, 9), config))
