@@ -14,6 +14,9 @@ slowest path (DESIGN.md reports above 500 MHz for the primitive alone).
   in nextpnr on an LFE5U-25F, too long to share a cycle with an adder at 300 MHz. The partial products
   are summed by a binary tree of fabric adders with a register after each level; the low bits
   of a sum that only one term covers pass by its adder, which keeps the carry chains short.
+  With ``split_adders=True`` the last level, the longest carry chain, is cut in two halves: the
+  low half and its carry-out in one registered cycle, the high half with that carry in the next
+  (one cycle more).
   With ``behavioural=True`` the same register structure is built from Amaranth arithmetic, for
   simulation (Yosys's ECP5 library has no simulation model of MULT18X18D, only a blackbox).
 
@@ -25,6 +28,8 @@ its stall as ``~en``. The registers have no reset: they carry payload, not valid
 from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
+
+from .fixed import _name_unused
 
 __all__ = ["Multiplier", "multiplier_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
            "ECP5_DSP_LATENCY"]
@@ -54,18 +59,21 @@ def _ecp5_tiles(a_width, b_width):
     return len(_limbs(a_width)) * len(_limbs(b_width))
 
 
-def multiplier_latency(a_width, b_width, target="generic", input_regs=0, output_regs=0):
+def multiplier_latency(a_width, b_width, target="generic", input_regs=0, output_regs=0,
+                       split_adders=False):
     """The latency of ``Multiplier(a_width, b_width, target=target, ...)``, without building it.
 
     Generic: ``input_regs + output_regs``; ECP5: :data:`ECP5_DSP_LATENCY` plus one cycle per
-    level of the adder tree that sums the limb products.
+    level of the adder tree that sums the limb products, plus one with ``split_adders`` if
+    there is a tree.
     """
     _check_width("a_width", a_width)
     _check_width("b_width", b_width)
     if target == "generic":
         return input_regs + output_regs
     if target == "ecp5":
-        return ECP5_DSP_LATENCY + (_ecp5_tiles(a_width, b_width) - 1).bit_length()
+        levels = (_ecp5_tiles(a_width, b_width) - 1).bit_length()
+        return ECP5_DSP_LATENCY + levels + int(bool(split_adders) and levels > 0)
     raise ValueError(f"target must be one of {', '.join(map(repr, MULTIPLIER_TARGETS))}, "
                      f"not {target!r}")
 
@@ -84,6 +92,9 @@ class Multiplier(wiring.Component):
     behavioural : bool
         ECP5 target only: build the DSP's register structure from Amaranth arithmetic instead
         of instantiating MULT18X18D, for simulation.
+    split_adders : bool
+        ECP5 target only: cut the last adder of the tree in two registered halves, with the
+        carry between them registered; one cycle more when there is a tree.
 
     Attributes
     ----------
@@ -103,7 +114,7 @@ class Multiplier(wiring.Component):
     """
 
     def __init__(self, a_width, b_width, *, target="generic", input_regs=0, output_regs=0,
-                 behavioural=False):
+                 behavioural=False, split_adders=False):
         _check_width("a_width", a_width)
         _check_width("b_width", b_width)
         if target not in MULTIPLIER_TARGETS:
@@ -123,7 +134,13 @@ class Multiplier(wiring.Component):
         self._target = target
         self._input_regs = input_regs
         self._output_regs = output_regs
+        if target == "generic" and split_adders:
+            raise ValueError("split_adders applies to the ecp5 target only (the generic target "
+                             "has no adder tree)")
+        if not isinstance(split_adders, bool):
+            raise ValueError(f"split_adders must be a bool, not {split_adders!r}")
         self._behavioural = behavioural
+        self._split_adders = split_adders
         super().__init__({
             "en": In(1),
             "a": In(unsigned(a_width)),
@@ -150,7 +167,7 @@ class Multiplier(wiring.Component):
     @property
     def latency(self):
         return multiplier_latency(self._a_width, self._b_width, self._target, self._input_regs,
-                                  self._output_regs)
+                                  self._output_regs, self._split_adders)
 
     @property
     def dsp_blocks(self):
@@ -187,14 +204,24 @@ class Multiplier(wiring.Component):
         while len(terms) > 1:
             summed = []
             for index in range(0, len(terms), 2):
+                name = f"sum{level}_{index // 2}"
                 if index + 1 == len(terms):
                     value, shift = terms[index]
                 else:
                     (low, low_shift), (high, high_shift) = terms[index:index + 2]
                     gap = high_shift - low_shift
-                    value, shift = (Cat(low[:gap], low[gap:] + high) if gap < len(low)
-                                    else Cat(low, C(0, gap - len(low)), high)), low_shift
-                summed.append((self._register(m, value, f"sum{level}_{index // 2}"), shift))
+                    if gap >= len(low):
+                        value = Cat(low, C(0, gap - len(low)), high)
+                        if self._split_adders and len(terms) == 2:
+                            # No adder to split: the cycle it would take is a plain register.
+                            value = self._register(m, value, f"{name}_low")
+                    elif self._split_adders and len(terms) == 2:
+                        value = self._split_add(m, low[:gap], low[gap:], high,
+                                                low_shift + gap, name)
+                    else:
+                        value = Cat(low[:gap], low[gap:] + high)
+                    shift = low_shift
+                summed.append((self._register(m, value, name), shift))
             terms = summed
             level += 1
         assert level == self.adder_levels
@@ -202,6 +229,31 @@ class Multiplier(wiring.Component):
         # The sum of the partial products is the exact product, below 2**(a_width + b_width).
         m.d.comb += self.p.eq(Cat(C(0, shift), value)[:self._a_width + self._b_width])
         return m
+
+    def _split_add(self, m, below, x, y, shift, name):
+        """``Cat(below, x + y)``, ``x + y`` at bit ``shift`` of the product, one cycle later.
+
+        The low half of the sum and its carry-out are registered with ``below`` and the
+        operands' high halves; the high half adds that carry as its carry-in. The sum is
+        truncated to the bits of the product above ``shift``, which hold all of it.
+        """
+        width = min(max(len(x), len(y)) + 1, self._a_width + self._b_width - shift)
+        x, y = x[:width], y[:width]
+        half = width // 2
+        low = x[:half] + y[:half]
+        # Only the operands' own bits are staged: their zero extension stays a constant.
+        staged = self._register(m, Cat(low, x[half:], y[half:], below), f"{name}_low")
+        x_bits, y_bits = max(0, len(x) - half), max(0, len(y) - half)
+        low, carry = staged[:half], staged[half]
+        x_high = staged[half + 1:half + 1 + x_bits]
+        y_high = staged[half + 1 + x_bits:half + 1 + x_bits + y_bits]
+        below = staged[half + 1 + x_bits + y_bits:]
+        # One carry chain: the carry rides as the bit below the high halves, paired with a 1.
+        high = Signal(width - half + 1, name=f"{name}_high")
+        m.d.comb += high.eq(Cat(carry, x_high, C(0, width - half - x_bits))
+                            + Cat(C(1, 1), y_high, C(0, width - half - y_bits)))
+        _name_unused(m, high[0], f"{name}_carry_in")
+        return Cat(below, low, high[1:])
 
     def _tile(self, m, a_limb, b_limb, name):
         """One limb product through the MULT18X18D's three register stages and a landing one."""

@@ -4,7 +4,7 @@ Every helper here takes its widths from :class:`~fxshade.model.fixed.FixedFormat
 the configuration; none computes a width of its own beyond Amaranth's exact arithmetic.
 """
 
-from amaranth.hdl import C, Cat, Signal, signed, unsigned
+from amaranth.hdl import C, Cat, Mux, Signal, signed, unsigned
 
 from fxshade.model.fixed import Rounding
 
@@ -105,8 +105,10 @@ def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name, 
     name : str
         Prefix of the signals created.
     stage : callable, optional
-        Takes the signed difference and returns it one register column later, to put the
-        subtraction and the clamp in different columns; the result is then that much later.
+        Takes a value and returns it one register column later; the subtraction's carry chain
+        is then cut in two halves before that column, the high one computed for both values of
+        the low one's carry, and the choice by that carry and the clamp come after it. The
+        result is that much later.
 
     Returns
     -------
@@ -118,11 +120,28 @@ def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name, 
     increment = (1 << (shift - 1)) if shift > 0 and Rounding.parse(rounding) is Rounding.NEAREST \
         else 0
     # Signed, of Amaranth's exact width: the top bit is the sign of K + h - v.
-    difference_ = C(minuend + increment) - value
+    constant = minuend + increment
+    difference_ = C(constant) - value
     difference = Signal(difference_.shape(), name=f"{name}_difference")
-    m.d.comb += difference.eq(difference_)
-    if stage is not None:
-        difference = stage(difference)
+    if stage is None:
+        m.d.comb += difference.eq(difference_)
+    else:
+        # The carry chain is cut in two, with a carry select: the low half's difference and its
+        # carry-out (no borrow) are staged with both candidates of the high half, K_high -
+        # v_high - 1 and K_high - v_high, and the next column picks one by that carry.
+        width = len(difference)
+        half = (width + 1) // 2
+        v = Cat(value, C(0, width - len(value)))[:width]
+        low = (C(constant % (1 << half) + (1 << half), half + 1) - v[:half])[:half + 1]
+        k_high = constant >> half
+        wrap = 1 << (width - half)
+        borrow = (C(k_high + wrap - 1, width - half + 1) - v[half:])[:width - half]
+        exact = (C(k_high + wrap, width - half + 1) - v[half:])[:width - half]
+        staged = stage(Cat(low, borrow, exact))
+        carry = staged[half]
+        borrow = staged[half + 1:width + 1]
+        exact = staged[width + 1:]
+        m.d.comb += difference.eq(Cat(staged[:half], Mux(carry, exact, borrow)))
     # The bits that reach the result; those above them up to the sign are zero whenever the
     # sign is clear, and the low ones are dropped by the rounding.
     start = max(shift, 0)

@@ -48,14 +48,17 @@ def latency(config):
     ``registers="every"``, or the output register alone with ``"single"``; plus
     ``mul_input_regs + mul_output_regs`` columns around every multiplication, plus the latency
     of the DSP multipliers with ``multiplier="ecp5"``, plus with ``split_adders`` one column
-    between the subtraction of ``t`` and its clamp and one before the output rounding.
+    between the two halves of the subtraction of ``t`` and one before the output rounding
+    (and, with ``"ecp5"``, the column each DSP multiplier with an adder tree adds to split its
+    last adder: :func:`~fxshade.hdl.dsp.multiplier_latency` with ``split_adders``).
     """
     pipeline = config.pipeline
     count = multiplications(config)
     columns = 1 + count if pipeline.registers == "every" else 1
     columns += (pipeline.mul_input_regs + pipeline.mul_output_regs) * count
     if pipeline.multiplier != "generic":
-        columns += sum(multiplier_latency(a_width, b_width, pipeline.multiplier)
+        columns += sum(multiplier_latency(a_width, b_width, pipeline.multiplier,
+                                          split_adders=pipeline.split_adders)
                        for a_width, b_width in variable_multiplications(config).values())
     return columns + 2 * int(pipeline.split_adders)
 
@@ -67,7 +70,8 @@ class LobeUnit(wiring.Component):
 
     * the clamp of ``cos`` to [0, 1] and ``d = 1 - c``;
     * the multiplication ``m = d * n``, then ``t = max(0, 1 - m / g)`` re-quantized (with
-      ``split_adders``, a column for the subtraction and one for the clamp);
+      ``split_adders``, the subtraction's low half and both candidates of its high half in
+      one column, the choice between them by the low half's carry and the clamp in the next);
     * ``k`` squarings, each re-quantized;
     * if normalization is enabled, the multiplications by ``n + A`` and by the constant
       ``1/B``;
@@ -79,7 +83,8 @@ class LobeUnit(wiring.Component):
     each multiplication, including the constant ones (``d * n_const``, ``* 1/B``,
     ``* (n_const + A)``), which are built from shifts and adds. With
     ``config.pipeline.multiplier == "ecp5"`` the multiplications of two variables are
-    :class:`~fxshade.hdl.dsp.Multiplier` blocks of MULT18X18D with their own registers, and the
+    :class:`~fxshade.hdl.dsp.Multiplier` blocks of MULT18X18D with their own registers (with
+    ``split_adders``, the last adder of their tree cut in two registered halves), and the
     rest of the column waits alongside. There is no division.
 
     The pipeline stalls as a whole while the output holds a sample that is not accepted; it
@@ -195,7 +200,8 @@ class LobeUnit(wiring.Component):
                 if pipeline.multiplier == "generic":
                     return a * b
                 multiplier = Multiplier(len(a), len(b), target=pipeline.multiplier,
-                                        behavioural=self._behavioural_dsp)
+                                        behavioural=self._behavioural_dsp,
+                                        split_adders=pipeline.split_adders)
                 m.submodules[name] = multiplier
                 m.d.comb += [multiplier.en.eq(~stall), multiplier.a.eq(a), multiplier.b.eq(b)]
                 dsp_latency = multiplier.latency
@@ -237,8 +243,8 @@ class LobeUnit(wiring.Component):
         # t = max(0, 1 - m / g) re-quantized, reading m's code at t_full's fraction bits (that
         # is m / g): one subtraction from 1.0 (plus t's rounding increment) and a sign clamp.
         def register_difference(difference):
-            # With split_adders, the subtraction's carry chain and the sign clamp, whose fan-out
-            # is the width of t, get a column each.
+            # With split_adders, the subtraction's carry chain is cut in two columns (a carry
+            # select), the second with the sign clamp, whose fan-out is the width of t.
             nonlocal live
             live = register({**live, "difference": difference}, "t_sub")
             return live.pop("difference")

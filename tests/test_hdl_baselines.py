@@ -209,13 +209,19 @@ def test_divider_stages():
     ({"target": "ecp5", "behavioural": True}, (18, 18)),
     ({"target": "ecp5", "behavioural": True}, (23, 21)),
     ({"target": "ecp5", "behavioural": True}, (40, 9)),
+    ({"target": "ecp5", "behavioural": True, "split_adders": True}, (18, 18)),
+    ({"target": "ecp5", "behavioural": True, "split_adders": True}, (23, 21)),
+    ({"target": "ecp5", "behavioural": True, "split_adders": True}, (23, 23)),
+    ({"target": "ecp5", "behavioural": True, "split_adders": True}, (40, 9)),
+    ({"target": "ecp5", "behavioural": True, "split_adders": True}, (37, 37)),
 ])
 def test_multiplier_latency_and_product(kwargs, widths):
     a_width, b_width = widths
     multiplier = Multiplier(a_width, b_width, **kwargs)
     assert multiplier.latency == multiplier_latency(a_width, b_width, kwargs["target"],
                                                     kwargs.get("input_regs", 0),
-                                                    kwargs.get("output_regs", 0))
+                                                    kwargs.get("output_regs", 0),
+                                                    kwargs.get("split_adders", False))
     rng = random.Random(4)
     pairs = [((1 << a_width) - 1, (1 << b_width) - 1), (0, 0)] + [
         (rng.getrandbits(a_width), rng.getrandbits(b_width)) for _ in range(40)]
@@ -256,6 +262,17 @@ def test_multiplier_rejects_bad_arguments():
         Multiplier(4, 4, target="ecp5", input_regs=1)
     with pytest.raises(ValueError, match="behavioural"):
         Multiplier(4, 4, behavioural=True)
+    with pytest.raises(ValueError, match="split_adders"):
+        Multiplier(4, 4, split_adders=True)
+    with pytest.raises(ValueError, match="split_adders"):
+        Multiplier(4, 4, target="ecp5", split_adders=1)
+
+
+def test_multiplier_split_adders_adds_one_cycle_with_a_tree():
+    assert multiplier_latency(18, 18, "ecp5", split_adders=True) == \
+        multiplier_latency(18, 18, "ecp5")
+    assert multiplier_latency(23, 23, "ecp5", split_adders=True) == \
+        multiplier_latency(23, 23, "ecp5") + 1
 
 
 def test_baseline_verilog_export():
