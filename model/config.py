@@ -171,7 +171,8 @@ class Pipeline:
         A register column before the output rounding, so that its carry chain does not share a
         column with the one before it (the rounding of the last squaring, or the products of
         the normalization), and one between the subtraction ``1 - m / g`` and its clamp to
-        0; two cycles more.
+        0: two cycles more. With ``"ecp5"``, each DSP multiplier with an adder tree also
+        splits the tree's last adder into two registered halves: one cycle more for each.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
     and ``* 1/B``; those by constants (``n_const``, ``1/B``) are shifts and adds but count

@@ -28,7 +28,8 @@ def add_arguments(parser):
                             "as ECP5 MULT18X18D blocks with their registers")
     group.add_argument("--split-adders", action="store_const", const=True,
                        help="register columns before the output rounding and the clamp of t "
-                            "(two cycles more)")
+                            "(two cycles more; with --multiplier ecp5 also the last adder of "
+                            "each DSP adder tree in two halves, one cycle more each)")
     add_config_arguments(parser)
 
 
