@@ -35,7 +35,7 @@ import numpy as np
 from fxshade.model import DatapathConfig, evaluate
 from fxshade.model.datapath import default_threads
 
-__all__ = ["VerilatorError", "Build", "Mismatch", "CosimReport", "verilator_root",
+__all__ = ["VerilatorError", "Build", "Mismatch", "CosimReport", "verilator_root", "lint",
            "verilator_environ", "verilator_version", "cache_root", "build_key", "build",
            "check_simulatable", "build_config", "n_code_spread", "random_vectors",
            "cosim_exhaustive", "cosim_vectors", "cosim_random", "simulate"]
@@ -110,6 +110,24 @@ def verilator_environ(base=None):
     env.pop("CXXFLAGS", None)
     env.pop("CPPFLAGS", None)
     return env
+
+
+def lint(verilog_text, top="fxshade_lobe"):
+    """Run ``verilator --lint-only -Wall`` on ``verilog_text``, whose top module is ``top``.
+
+    Returns
+    -------
+    (int, str)
+        Verilator's exit code and everything it printed; a clean design gives 0 and no
+        ``%Warning``.
+    """
+    with tempfile.TemporaryDirectory(prefix="fxshade-lint-") as work:
+        # Named after the module, as -Wall's DECLFILENAME wants.
+        Path(work, f"{top}.v").write_text(verilog_text, encoding="utf-8")
+        result = subprocess.run([str(verilator_root() / "bin" / "verilator"), "--lint-only",
+                                 "-Wall", f"{top}.v"], cwd=work, capture_output=True,
+                                text=True, env=verilator_environ())
+    return result.returncode, result.stdout + result.stderr
 
 
 @functools.lru_cache(maxsize=None)

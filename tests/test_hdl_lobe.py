@@ -2,7 +2,6 @@
 
 import gc
 import os
-import subprocess
 import warnings
 
 import numpy as np
@@ -420,16 +419,12 @@ def test_split_adders_adds_two_columns(name):
 
 
 @pytest.mark.parametrize("name", ["split-adders", "single-split-adders", "norm-split-adders"])
-def test_split_adders_verilator_lint_wall_is_clean(name, tmp_path):
+def test_split_adders_verilator_lint_wall_is_clean(name):
     from fxshade.hdl.export import verilog_text
-    from test_hdl_export import verilator_binary
-    root, binary = verilator_binary()
-    (tmp_path / "fxshade_lobe.v").write_text(verilog_text(small_config(**SPREAD[name])))
-    result = subprocess.run([binary, "--lint-only", "-Wall", "fxshade_lobe.v"], cwd=tmp_path,
-                            capture_output=True, text=True,
-                            env={**os.environ, "VERILATOR_ROOT": root})
-    assert result.returncode == 0, result.stderr
-    assert "%Warning" not in result.stderr + result.stdout, result.stderr
+    from fxshade.sim.verilator import lint
+    returncode, messages = lint(verilog_text(small_config(**SPREAD[name])))
+    assert returncode == 0, messages
+    assert "%Warning" not in messages, messages
 
 
 def test_split_adders_must_be_a_bool():
