@@ -17,6 +17,7 @@ import numpy as np
 
 from fxshade.model import DatapathConfig, evaluate
 
+from .vectors import hex_lines
 from .verilator import CosimReport, _check_vectors, _compare
 
 __all__ = ["icarus_available", "testbench", "simulate_icarus", "cosim_icarus"]
@@ -128,11 +129,6 @@ endmodule
 """
 
 
-def _write_hex(path, codes, bits):
-    mask = (1 << bits) - 1
-    path.write_text("".join(f"{int(code) & mask:x}\n" for code in codes))
-
-
 def simulate_icarus(verilog_text, sidecar, cos_codes, n_codes=None, *, backpressure=0.0,
                     gaps=0.0, seed=1):
     """Run the unit in Icarus Verilog on input vectors; return ``(outputs, report)`` as
@@ -154,9 +150,9 @@ def simulate_icarus(verilog_text, sidecar, cos_codes, n_codes=None, *, backpress
         (folder / "design.v").write_text(verilog_text, encoding="utf-8")
         (folder / "tb.v").write_text(testbench(sidecar, len(cos), backpressure=backpressure,
                                                gaps=gaps, seed=seed))
-        _write_hex(folder / "cos.hex", cos, sidecar["ports"]["in_cos"]["width"])
+        (folder / "cos.hex").write_text(hex_lines(cos, sidecar["ports"]["in_cos"]["width"]))
         if "in_n" in sidecar["ports"]:
-            _write_hex(folder / "n.hex", n, sidecar["ports"]["in_n"]["width"])
+            (folder / "n.hex").write_text(hex_lines(n, sidecar["ports"]["in_n"]["width"]))
         for command in (["iverilog", "-g2012", "-s", "fxshade_tb", "-o", "sim.vvp", "tb.v",
                          "design.v"], ["vvp", "-n", "sim.vvp"]):
             result = subprocess.run(command, cwd=folder, capture_output=True, text=True,

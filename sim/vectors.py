@@ -9,7 +9,7 @@ import numpy as np
 from fxshade.model import DatapathConfig, evaluate
 
 __all__ = ["random_inputs", "exhaustive_blocks", "exhaustive_inputs", "golden_blocks",
-           "write_csv", "write_hex", "atomic_files", "atomic_write"]
+           "write_csv", "write_hex", "hex_lines", "atomic_files", "atomic_write"]
 
 
 def random_inputs(config, count, seed):
@@ -117,9 +117,10 @@ def write_csv(path, blocks):
     return rows
 
 
-def _hex_lines(codes, fmt):
-    digits = -(-fmt.word_bits // 4)
-    mask = (1 << fmt.word_bits) - 1
+def hex_lines(codes, bits):
+    """``$readmemh`` text: one code a line, in ``bits``-bit two's complement hex digits."""
+    digits = -(-bits // 4)
+    mask = (1 << bits) - 1
     return "".join(f"{int(code) & mask:0{digits}x}\n" for code in codes)
 
 
@@ -135,6 +136,6 @@ def write_hex(stem, blocks, config):
     with atomic_files(paths) as files:
         for block in blocks:
             for file, codes, fmt in zip(files, block, formats):
-                file.write(_hex_lines(codes, fmt))
+                file.write(hex_lines(codes, fmt.word_bits))
             rows += len(block[0])
     return paths, rows

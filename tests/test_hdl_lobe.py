@@ -1,7 +1,6 @@
 """The lobe unit in Amaranth's simulator, bit for bit against ``fxshade.model.evaluate``."""
 
 import gc
-import os
 import warnings
 
 import numpy as np
