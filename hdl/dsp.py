@@ -29,6 +29,8 @@ from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from fxshade.model.sizing import DSP_WIDTHS
+
 from .fixed import _name_unused
 
 __all__ = ["Multiplier", "multiplier_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
@@ -37,8 +39,9 @@ __all__ = ["Multiplier", "multiplier_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_
 
 MULTIPLIER_TARGETS = ("generic", "ecp5")
 
-#: The unsigned operand width of one MULT18X18D (``SIGNEDA = SIGNEDB = 0``).
-ECP5_LIMB_BITS = 18
+#: The unsigned operand width of one MULT18X18D (``SIGNEDA = SIGNEDB = 0``): the width the
+#: sizing search counts DSP blocks by.
+ECP5_LIMB_BITS = DSP_WIDTHS["ecp5"][0]
 
 #: Register stages of one ECP5 limb product: the MULT18X18D's A/B input, pipeline and output
 #: registers, and the fabric register the product lands in.

@@ -38,10 +38,11 @@ __all__ = ["DSP_WIDTHS", "SizingGoal", "Candidate", "SizingResult", "candidates"
            "analytic_bound", "multipliers", "cost", "design", "brute_force"]
 
 
-#: Unsigned operand widths of one DSP multiplier per target: ECP5 MULT18X18D and Xilinx
-#: DSP48E1 are signed (18x18, 25x18), so unsigned operands get one bit less; iCE40 SB_MAC16
-#: multiplies 16x16 unsigned.
-DSP_WIDTHS = {"ecp5": (17, 17), "ice40": (16, 16), "xilinx": (24, 17)}
+#: Unsigned operand widths of one DSP multiplier per target: ECP5 MULT18X18D multiplies
+#: 18x18 unsigned (``SIGNEDA = SIGNEDB = 0``, as :mod:`fxshade.hdl.dsp` maps it), iCE40
+#: SB_MAC16 16x16 unsigned; Xilinx DSP48E1 is signed 25x18, so unsigned operands get one bit
+#: less.
+DSP_WIDTHS = {"ecp5": (18, 18), "ice40": (16, 16), "xilinx": (24, 17)}
 
 
 @dataclass(frozen=True)

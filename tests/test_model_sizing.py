@@ -61,7 +61,7 @@ def test_cost_counts_multiplier_inputs_and_dsps():
     config = DatapathConfig()
     assert multipliers(config) == [(17, 10), (21, 21), (23, 23), (23, 23), (23, 23)]
     assert cost(config)[0] == 27 + 42 + 3 * 46
-    # 23x23 takes four 17x17 blocks on ECP5; 17x10 and 21x21 one and four.
+    # 23x23 takes four 18x18 blocks on ECP5; 17x10 and 21x21 one and four.
     assert cost(config, "ecp5")[0] == 1 + 4 + 3 * 4
     assert cost(config, "xilinx")[0] == 1 + 2 + 3 * 2
 
