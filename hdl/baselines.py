@@ -25,7 +25,8 @@ from fxshade.model.baselines import PowConfig, SchlickConfig
 from fxshade.model.fixed import Rounding
 
 from .dsp import Multiplier, MULTIPLIER_TARGETS, multiplier_latency
-from .fixed import requantize, shape_of
+from .export import check_module_name
+from .fixed import narrow, requantize, shape_of
 
 __all__ = ["PipelinedDivider", "SchlickUnit", "PowUnit", "verilog"]
 
@@ -96,12 +97,6 @@ def _valid_chain(m, en, valid, latency):
             m.d.sync += reg.eq(valid)
         valid = reg
     return valid
-
-
-def _narrow(value, width):
-    """``value`` as exactly ``width`` unsigned bits; the caller guarantees that it fits."""
-    value = value.as_unsigned()
-    return value[:width] if len(value) > width else value
 
 
 def _clamp_cos(cos, fmt):
@@ -181,15 +176,34 @@ class PipelinedDivider(wiring.Component):
         return m
 
 
-def _stream_members(cos_fmt, n_fmt, out_fmt):
-    return {
-        "input": In(stream.Signature(data.StructLayout({"cos": shape_of(cos_fmt),
-                                                        "n": shape_of(n_fmt)}))),
-        "output": Out(stream.Signature(shape_of(out_fmt))),
-    }
+class _BaselineUnit(wiring.Component):
+    """What the baseline units share: a configuration of type ``config_type``, a multiplier
+    target, and the lobe unit's stream interface at the configuration's formats."""
+
+    config_type = None
+
+    def __init__(self, config=None, *, target="generic", behavioural=False):
+        if config is None:
+            config = self.config_type()
+        elif not isinstance(config, self.config_type):
+            raise TypeError(f"config must be a {self.config_type.__name__}, "
+                            f"not {type(config).__name__}")
+        _check_target(target, behavioural)
+        self._config = config
+        self._target = target
+        self._behavioural = behavioural
+        super().__init__({
+            "input": In(stream.Signature(data.StructLayout({"cos": shape_of(config.cos),
+                                                            "n": shape_of(config.n)}))),
+            "output": Out(stream.Signature(shape_of(config.out.fmt))),
+        })
+
+    @property
+    def config(self):
+        return self._config
 
 
-class SchlickUnit(wiring.Component):
+class SchlickUnit(_BaselineUnit):
     """Schlick's lobe ``c / (n - n c + c)`` as a stream pipeline, bit-exact to
     :func:`fxshade.model.baselines.schlick_evaluate`.
 
@@ -218,20 +232,7 @@ class SchlickUnit(wiring.Component):
         Codes of ``config.out.fmt``.
     """
 
-    def __init__(self, config=None, *, target="generic", behavioural=False):
-        if config is None:
-            config = SchlickConfig()
-        elif not isinstance(config, SchlickConfig):
-            raise TypeError(f"config must be a SchlickConfig, not {type(config).__name__}")
-        _check_target(target, behavioural)
-        self._config = config
-        self._target = target
-        self._behavioural = behavioural
-        super().__init__(_stream_members(config.cos, config.n, config.out.fmt))
-
-    @property
-    def config(self):
-        return self._config
+    config_type = SchlickConfig
 
     @property
     def latency(self):
@@ -248,17 +249,17 @@ class SchlickUnit(wiring.Component):
 
         c = _clamp_cos(self.input.payload.cos, config.cos)
         n = self.input.payload.n
-        live = columns.register({"c": c, "d": _narrow(config.cos.one - c,
-                                                     config.cos.frac_bits + 1),
+        live = columns.register({"c": c, "d": narrow((config.cos.one - c).as_unsigned(),
+                                                    config.cos.frac_bits + 1),
                                  "n": n,
                                  # den = 0 only at c = 0, n = 0, where num = 0: den = 1 there
                                  # gives the model's q = 0. Detected here, off the adder's path.
                                  "zero": (c == 0) & (n == 0)}, "clamp")
         live, product = columns.multiply({"c": live["c"], "zero": live["zero"]}, live["d"],
                                          live["n"], "mul_nd")
-        den = _narrow(product + (live["c"] << config.n.frac_bits), den_bits)
+        den = narrow((product + (live["c"] << config.n.frac_bits)).as_unsigned(), den_bits)
         live = columns.register({
-            "num": _narrow(live["c"] << config.n.frac_bits, den_bits),
+            "num": narrow((live["c"] << config.n.frac_bits).as_unsigned(), den_bits),
             "den": den | live["zero"],
         }, "den")
 
@@ -270,7 +271,7 @@ class SchlickUnit(wiring.Component):
             y = (divider.q + 1) >> 1
         else:
             y = divider.q
-        live = columns.register({"y": _narrow(y, config.out.fmt.word_bits)}, "out")
+        live = columns.register({"y": narrow(y.as_unsigned(), config.out.fmt.word_bits)}, "out")
         assert columns.count == self.latency, (columns.count, self.latency)
 
         m.d.comb += [
@@ -280,7 +281,7 @@ class SchlickUnit(wiring.Component):
         return m
 
 
-class PowUnit(wiring.Component):
+class PowUnit(_BaselineUnit):
     """The exact ``c**n`` by square and multiply as a stream pipeline, bit-exact to
     :func:`fxshade.model.baselines.pow_evaluate`.
 
@@ -309,20 +310,7 @@ class PowUnit(wiring.Component):
     output : ``Out(stream.Signature(unsigned(config.out.fmt.word_bits)))``
     """
 
-    def __init__(self, config=None, *, target="generic", behavioural=False):
-        if config is None:
-            config = PowConfig()
-        elif not isinstance(config, PowConfig):
-            raise TypeError(f"config must be a PowConfig, not {type(config).__name__}")
-        _check_target(target, behavioural)
-        self._config = config
-        self._target = target
-        self._behavioural = behavioural
-        super().__init__(_stream_members(config.cos, config.n, config.out.fmt))
-
-    @property
-    def config(self):
-        return self._config
+    config_type = PowConfig
 
     @property
     def multipliers(self):
@@ -438,8 +426,7 @@ def verilog(unit, name):
     """
     if not isinstance(unit, (SchlickUnit, PowUnit)):
         raise TypeError(f"unit must be a SchlickUnit or a PowUnit, not {type(unit).__name__}")
-    if not isinstance(name, str) or not name.isidentifier() or not name.isascii():
-        raise ValueError(f"name must be a plain Verilog identifier, not {name!r}")
+    check_module_name(name)
     top = _NamedPorts(unit)
     text = amaranth_verilog.convert(top, name=name, ports=list(top.ports.values()),
                                     emit_src=False)

@@ -27,7 +27,7 @@ from fxshade.model.config import DatapathConfig
 from .fixed import shape_of
 from .lobe import LobeUnit, latency
 
-__all__ = ["PORT_ROLES", "verilog", "verilog_text", "rtlil_text", "run_yosys"]
+__all__ = ["PORT_ROLES", "verilog", "verilog_text", "rtlil_text", "run_yosys", "check_module_name"]
 
 
 #: The roles of the top's ports, in this order; each is also the Verilog name of its port.
@@ -186,7 +186,8 @@ def _format_dict(fmt):
     return {"signed": fmt.signed, "word_bits": fmt.word_bits, "frac_bits": fmt.frac_bits}
 
 
-def _check_name(name):
+def check_module_name(name):
+    """Raise a ValueError unless ``name`` is a plain Verilog identifier."""
     if not isinstance(name, str) or not name.isascii() or not name.isidentifier():
         raise ValueError(f"name must be a plain Verilog identifier (ASCII letters, digits and _, "
                          f"not starting with a digit), not {name!r}")
@@ -195,7 +196,7 @@ def _check_name(name):
 def verilog_text(config=None, name="fxshade_lobe"):
     """The Verilog that :func:`verilog` returns, without the sidecar (and its error bound)."""
     config = _check_config(config)
-    _check_name(name)
+    check_module_name(name)
     outputs = run_yosys(_YOSYS_SCRIPT, {"design.il": _VerilogTop(config).rtlil(name),
                                         "equal_width.v": _equal_width_techmap()})
     lines = outputs["design.v"].splitlines()
@@ -207,7 +208,7 @@ def verilog_text(config=None, name="fxshade_lobe"):
 def rtlil_text(config=None, name="fxshade_lobe"):
     """The RTLIL of the flat top that :func:`verilog` writes, before Yosys's clean-up."""
     config = _check_config(config)
-    _check_name(name)
+    check_module_name(name)
     return _VerilogTop(config).rtlil(name)
 
 
