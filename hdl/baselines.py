@@ -26,7 +26,7 @@ from fxshade.model.fixed import Rounding
 
 from .dsp import Multiplier, MULTIPLIER_TARGETS, multiplier_latency
 from .export import check_module_name
-from .fixed import narrow, requantize, shape_of
+from .fixed import clamp_unit, narrow, requantize, shape_of
 
 __all__ = ["PipelinedDivider", "SchlickUnit", "PowUnit", "verilog"]
 
@@ -97,15 +97,6 @@ def _valid_chain(m, en, valid, latency):
             m.d.sync += reg.eq(valid)
         valid = reg
     return valid
-
-
-def _clamp_cos(cos, fmt):
-    """``clamp(cos, 0, 1)`` as an unsigned code of ``fmt.frac_bits + 1`` bits."""
-    one = fmt.one
-    clamped = Mux(cos > one, one, cos)
-    if fmt.signed:
-        clamped = Mux(cos < 0, 0, clamped)
-    return clamped.as_unsigned()[:fmt.frac_bits + 1]
 
 
 class PipelinedDivider(wiring.Component):
@@ -247,7 +238,7 @@ class SchlickUnit(_BaselineUnit):
         en = _stall_logic(m, self)
         columns = _Columns(m, en, self._target, self._behavioural)
 
-        c = _clamp_cos(self.input.payload.cos, config.cos)
+        c = clamp_unit(self.input.payload.cos, config.cos)
         n = self.input.payload.n
         live = columns.register({"c": c, "d": narrow((config.cos.one - c).as_unsigned(),
                                                     config.cos.frac_bits + 1),
@@ -334,7 +325,7 @@ class PowUnit(_BaselineUnit):
         en = _stall_logic(m, self)
         columns = _Columns(m, en, self._target, self._behavioural)
 
-        c = _clamp_cos(self.input.payload.cos, config.cos)
+        c = clamp_unit(self.input.payload.cos, config.cos)
         live = columns.register({
             "b": requantize(m, c, config.cos.frac_bits, internal.fmt, internal.rounding,
                             name="b0"),

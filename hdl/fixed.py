@@ -8,7 +8,7 @@ from amaranth.hdl import C, Cat, Mux, Signal, signed, unsigned
 
 from fxshade.model.fixed import Rounding
 
-__all__ = ["shape_of", "narrow", "requantize", "requantize_difference"]
+__all__ = ["shape_of", "narrow", "clamp_unit", "requantize", "requantize_difference"]
 
 
 def shape_of(fmt):
@@ -36,6 +36,16 @@ def narrow(value, width):
     if len(value) >= width:
         return value[:width]
     return Cat(value, C(0, width - len(value)))
+
+
+def clamp_unit(value, fmt):
+    """``clamp(value, 0, 1)`` of codes of ``fmt``, as an unsigned code of
+    ``fmt.frac_bits + 1`` bits (the datapath's first step)."""
+    one = fmt.one
+    clamped = Mux(value > one, one, value)
+    if fmt.signed:
+        clamped = Mux(value[-1], 0, clamped)
+    return narrow(clamped.as_unsigned(), fmt.frac_bits + 1)
 
 
 def requantize(m, value, from_frac, fmt, rounding, *, name):

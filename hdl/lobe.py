@@ -4,7 +4,7 @@ The datapath is the one :class:`~fxshade.model.config.DatapathConfig` documents 
 :func:`fxshade.model.evaluate` specifies; every width is read from the configuration.
 """
 
-from amaranth.hdl import Module, Mux, Signal
+from amaranth.hdl import Module, Signal
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -12,7 +12,7 @@ from fxshade.model.config import DatapathConfig
 
 from .constmul import constant_multiply
 from .dsp import Multiplier, multiplier_latency
-from .fixed import narrow, requantize, requantize_difference, shape_of
+from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
 
 __all__ = ["LobeUnit", "multiplications", "variable_multiplications", "latency"]
 
@@ -221,11 +221,8 @@ class LobeUnit(wiring.Component):
         live = {} if n_const is not None else {"n": in_n}
 
         # c = clamp(cos, 0, 1); d = 1 - c, exact.
-        one_c = config.cos.one
-        clamped = Mux(in_cos > one_c, one_c, in_cos)
-        if config.cos.signed:
-            clamped = Mux(in_cos[-1], 0, clamped)
-        live["d"] = narrow(one_c - clamped, config.d_format.word_bits)
+        live["d"] = narrow(config.cos.one - clamp_unit(in_cos, config.cos),
+                           config.d_format.word_bits)
         if every:
             live = register(live, "clamp")
 
