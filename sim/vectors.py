@@ -6,7 +6,7 @@ import tempfile
 
 import numpy as np
 
-from fxshade.model import DatapathConfig, evaluate
+from fxshade.model import evaluate
 
 __all__ = ["random_inputs", "exhaustive_blocks", "exhaustive_inputs", "golden_blocks",
            "write_csv", "write_hex", "hex_lines", "atomic_files", "atomic_write"]
