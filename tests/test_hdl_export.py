@@ -14,7 +14,7 @@ from fxshade.hdl.export import PORT_ROLES, rtlil_text, run_yosys, verilog, veril
 from fxshade.hdl.lobe import latency
 from fxshade.model import DatapathConfig, Pipeline, error_bound
 from fxshade.sim import cli
-from fxshade.sim.verilator import lint
+from fxshade.sim.tools.verilator import lint
 
 
 def small_config(**changes):

@@ -420,7 +420,7 @@ def test_split_adders_adds_two_columns(name):
 @pytest.mark.parametrize("name", ["split-adders", "single-split-adders", "norm-split-adders"])
 def test_split_adders_verilator_lint_wall_is_clean(name):
     from fxshade.hdl.export import verilog_text
-    from fxshade.sim.verilator import lint
+    from fxshade.sim.tools.verilator import lint
     returncode, messages = lint(verilog_text(small_config(**SPREAD[name])))
     assert returncode == 0, messages
     assert "%Warning" not in messages, messages

@@ -114,7 +114,7 @@ def test_cli_writes_a_usable_config(tmp_path, capsys):
 def test_table_does_not_depend_on_jobs(capsys):
     goals = [(SizingGoal(out_frac=f, **SMALL), 0, None) for f in (4, 5)]
 
-    from fxshade.sim.cmd_design import _row
+    from fxshade.sim.cli.design import _row
     assert map_points(_row, goals, jobs=1) == map_points(_row, goals, jobs=2)
     assert main(["design", "--table", "--from", "4", "--to", "5", "--n-bits", "4",
                  "--max-guard", "3", "--jobs", "2"]) == 0
@@ -132,7 +132,7 @@ def test_alternatives_are_proven_and_in_cost_order():
 
 
 def test_synthesized_choice_takes_the_fewest_dsps_then_luts_and_ffs(monkeypatch, tmp_path):
-    import fxshade.sim.design_synth as design_synth
+    import fxshade.sim.synthesis.choose as design_synth
 
     class Fake:
         def __init__(self, luts, ffs, dsps):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fxshade.model import DatapathConfig, evaluate
-from fxshade.sim.bench import run_bench
+from fxshade.sim.reports.bench import run_bench
 from fxshade.sim.cli import COMMANDS, build_parser, main
 
 
@@ -40,7 +40,7 @@ def test_config_file_and_flags(tmp_path):
     path = tmp_path / "c.json"
     DatapathConfig.from_widths(internal_frac=18, squarings=3).save(path)
     args = build_parser().parse_args(["eval", "--cos", "1", "--n", "1", "--config", str(path)])
-    from fxshade.sim.cliconfig import config_from_args
+    from fxshade.sim.cli.options import config_from_args
     assert config_from_args(args) == DatapathConfig.load(path)
     args = build_parser().parse_args(["eval", "--cos", "1", "--n", "1", "--config", str(path),
                                       "--rounding", "truncate"])
@@ -81,7 +81,7 @@ def test_vectors_exhaustive_hex(tmp_path):
 
 
 def test_vectors_leave_nothing_half_written(tmp_path):
-    import fxshade.sim.vectors as vectors
+    import fxshade.sim.verify.vectors as vectors
     path = tmp_path / "v.csv"
 
     def blocks():
@@ -109,7 +109,7 @@ def test_bench_runs_and_agrees_on_inputs(capsys):
 
 def test_flags_change_only_what_they_name(tmp_path):
     from fxshade.model import FixedFormat, Stage
-    from fxshade.sim.cliconfig import config_from_args
+    from fxshade.sim.cli.options import config_from_args
     mixed = DatapathConfig(
         cos=FixedFormat(True, 20, 16),
         t=Stage(FixedFormat(False, 21, 20), "truncate"),
@@ -165,7 +165,7 @@ def test_config_file_errors_name_the_field(tmp_path, capsys):
 
 
 def test_exhaustive_blocks_cover_every_input_once():
-    from fxshade.sim.vectors import exhaustive_blocks
+    from fxshade.sim.verify.vectors import exhaustive_blocks
     config = DatapathConfig.from_widths(cos_frac=5, n_bits=6)
     blocks = list(exhaustive_blocks(config, rows=1000))
     assert len(blocks) > 1

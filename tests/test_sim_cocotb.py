@@ -5,7 +5,7 @@ import shutil
 import pytest
 
 from fxshade.model import DatapathConfig, Pipeline
-from fxshade.sim.cocotb_bench import parse_results, run_bench
+from fxshade.sim.verify.cocotb_bench import parse_results, run_bench
 
 pytest.importorskip("cocotb_tools.runner")
 pytestmark = pytest.mark.skipif(shutil.which("make") is None or shutil.which("c++") is None,

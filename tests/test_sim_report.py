@@ -9,10 +9,10 @@ import pytest
 from fxshade.model import DatapathConfig
 from fxshade.model.energy import LOBES, reflectance
 from fxshade.model.metrics import approximation_error, quantization_error
-from fxshade.sim import render
+from fxshade.sim.reports import render
 from fxshade.sim.cli import main
-from fxshade.sim.report import ReportPlan, build_report
-from fxshade.sim.sweep import (SWEEP_EXPONENTS, SweepPoint, axis_points, grid_points,
+from fxshade.sim.reports.report import ReportPlan, build_report
+from fxshade.sim.reports.sweep import (SWEEP_EXPONENTS, SweepPoint, axis_points, grid_points,
                                sweep_point)
 
 
@@ -118,7 +118,7 @@ def test_quick_report_tables_agree_with_the_model(quick_report):
 
 def test_report_plots_are_deterministic(tmp_path, quick_report):
     out, tables = quick_report
-    from fxshade.sim.report import _plot_energy, _plot_opcounts
+    from fxshade.sim.reports.report import _plot_energy, _plot_opcounts
     first = _plot_opcounts(tables["opcounts"], str(tmp_path))["opcounts.png"]
     assert first == (out / "plots" / "opcounts.png").read_bytes()
     again = _plot_energy(tables["energy"], tables["energy_findings"], str(tmp_path))
@@ -158,7 +158,7 @@ def test_grid_plan_and_heatmap(tmp_path):
     points = plan.sweep_points()
     assert len(points) == 5 * 5 * 2
     assert len(ReportPlan(grid=True).sweep_points()) == 782
-    from fxshade.sim.report import _plot_sweep_grid
+    from fxshade.sim.reports.report import _plot_sweep_grid
     rows = [{"cos_frac": p.cos_frac, "internal_frac": p.internal_frac, "rounding": p.rounding,
              "max_ulp": 2.0 ** (20 - p.internal_frac), "faithful": p.internal_frac > 20,
              "energy_max_deviation": 2.0 ** -p.cos_frac} for p in points]
@@ -167,7 +167,7 @@ def test_grid_plan_and_heatmap(tmp_path):
 
 
 def test_sweep_rows_do_not_depend_on_jobs():
-    from fxshade.sim.sweep import run_sweep
+    from fxshade.sim.reports.sweep import run_sweep
     points = [SweepPoint(8, 10, "truncate"), SweepPoint(9, 11, "nearest"),
               SweepPoint(8, 12, "nearest")]
     assert run_sweep(points, progress=False, jobs=1) == run_sweep(points, progress=False,

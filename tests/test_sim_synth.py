@@ -7,7 +7,7 @@ import pytest
 from amaranth.back import verilog
 from amaranth.hdl import Elaboratable, Module, Signal
 
-from fxshade.sim.synth import (Device, SynthError, count_resources, default_device,
+from fxshade.sim.synthesis.synth import (Device, SynthError, count_resources, default_device,
                                ice40_pin_wrapper, netlist_cells, parse_nextpnr_report,
                                parse_yosys_stat, synthesize)
 
@@ -158,9 +158,9 @@ def test_synth_command_json(capsys):
 # fxshade compare: the parts that need no place and route.
 
 from fxshade.model import DatapathConfig
-from fxshade.sim.cmd_compare import (compute_ratios, division_check, division_verdict,
+from fxshade.sim.cli.compare import (compute_ratios, division_check, division_verdict,
                                      error_metrics, error_sampling, write_outputs)
-from fxshade.sim.designs import DESIGNS, build_design, lyon_config
+from fxshade.sim.synthesis.designs import DESIGNS, build_design, lyon_config
 
 SMALL = dict(cos_frac=6, n_bits=4, internal_frac=8, out_frac=6)
 
@@ -253,7 +253,7 @@ def test_compare_command_without_synthesis(capsys, tmp_path):
 
 @pytest.mark.slow
 def test_ecp5_multiplier_beats_the_inferred_one(tmp_path):
-    from fxshade.sim.designs import build_design
+    from fxshade.sim.synthesis.designs import build_design
     results = {}
     for dsp in ("generic", "ecp5"):
         design = build_design("multiplier", dsp=dsp)

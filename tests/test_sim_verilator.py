@@ -13,9 +13,11 @@ import pytest
 
 from fxshade.hdl.export import verilog
 from fxshade.model import DatapathConfig, Pipeline, evaluate
-from fxshade.sim import verilator as V
+from fxshade.sim.verify import cosim as V
+from fxshade.sim.tools.cache import cache_root
+from fxshade.sim.tools.verilator import verilator_environ, verilator_root, verilator_version
 from fxshade.sim.cli import main
-from fxshade.sim.icarus import cosim_icarus, icarus_available, simulate_icarus
+from fxshade.sim.verify.icarus import cosim_icarus, icarus_available, simulate_icarus
 
 pytestmark = pytest.mark.skipif(shutil.which("make") is None or shutil.which("c++") is None,
                                 reason="Verilator builds need make and a C++ compiler")
@@ -174,7 +176,7 @@ def test_cache_reuse(builds, tmp_path):
     # Verilator's runtime objects, the same for every design, come from the session cache
     # (made by its first build), so that only the design is compiled here.
     builds("default")
-    for runtime in (V.cache_root() / "verilator").glob("runtime-*"):
+    for runtime in (cache_root() / "verilator").glob("runtime-*"):
         if not runtime.name.endswith(".tmp"):
             shutil.copytree(runtime, tmp_path / "verilator" / runtime.name)
     first = V.build_config(config, cache_dir=tmp_path)
@@ -194,21 +196,21 @@ def test_cache_reuse(builds, tmp_path):
 
 def test_cache_dir_resolution(tmp_path, monkeypatch):
     monkeypatch.setenv("FXSHADE_CACHE_DIR", str(tmp_path / "explicit"))
-    assert V.cache_root() == tmp_path / "explicit"
+    assert cache_root() == tmp_path / "explicit"
     monkeypatch.delenv("FXSHADE_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert V.cache_root() == tmp_path / "xdg" / "fxshade"
-    assert V.cache_root(tmp_path / "given") == tmp_path / "given"
+    assert cache_root() == tmp_path / "xdg" / "fxshade"
+    assert cache_root(tmp_path / "given") == tmp_path / "given"
 
 
 def test_verilator_is_the_wheels_script():
-    root = V.verilator_root()
+    root = verilator_root()
     assert (root / "bin" / "verilator").is_file()
-    env = V.verilator_environ()
+    env = verilator_environ()
     assert env["VERILATOR_ROOT"] == str(root)
     assert env["PATH"].split(":")[0] == str(root / "bin")
     from verilator import __version__
-    assert V.verilator_version().startswith(__version__)
+    assert verilator_version().startswith(__version__)
 
 
 def test_bad_arguments(builds):

@@ -12,7 +12,7 @@ import numpy as np
 from fxshade.model import DatapathConfig, evaluate
 from fxshade.model.datapath import default_threads
 from fxshade.model.twin import evaluate_fxp
-from .vectors import random_inputs
+from fxshade.sim.verify.vectors import random_inputs
 
 __all__ = ["BenchResult", "run_bench", "uniform_inputs", "DISTRIBUTIONS"]
 
@@ -58,14 +58,14 @@ def run_bench(config=None, count=1 << 22, seed=0, repeat=3, fxp_count=None,
     ----------
     config : DatapathConfig, optional
     count : int
-        Inputs (random codes from :func:`~fxshade.sim.vectors.random_inputs`).
+        Inputs (random codes from :func:`~fxshade.sim.verify.vectors.random_inputs`).
     repeat : int
         Repetitions of each timing; the best counts.
     fxp_count : int, optional
         How many of the same inputs the (slow) fxpmath twin evaluates; default all of them.
     distribution : str
         ``"uniform"`` (:func:`uniform_inputs`) or ``"vectors"`` (the mix of
-        :func:`~fxshade.sim.vectors.random_inputs`, half of it in the lit region, an eighth
+        :func:`~fxshade.sim.verify.vectors.random_inputs`, half of it in the lit region, an eighth
         outside [0, 1]; ``np.power`` is faster on the clamped 0 and 1 inputs).
 
     Returns

@@ -1,7 +1,7 @@
 """The cocotb protocol bench of the emitted Verilog, run by cocotb's Python runner in Verilator.
 
 :func:`run_bench` exports the Verilog of a configuration, builds it for cocotb (cached like
-the co-simulation builds), and runs the tests of :mod:`fxshade.sim.cocotb_lobe_tests`: full
+the co-simulation builds), and runs the tests of :mod:`fxshade.sim.verify.cocotb_tests`: full
 rate, random backpressure with input gaps, and resets in mid-stream, all checked against the
 model. cocotb's runner returns normally when a test fails (and, under pytest, exits): the
 outcome is read from its results XML.
@@ -20,13 +20,15 @@ from pathlib import Path
 
 from fxshade.model import DatapathConfig
 
-from .verilator import cache_root, check_simulatable, verilator_environ, verilator_version
+from fxshade.sim.tools.cache import cache_root
+from fxshade.sim.tools.verilator import verilator_environ, verilator_version
+from fxshade.sim.verify.cosim import check_simulatable
 
 __all__ = ["BenchResult", "run_bench", "TEST_MODULE"]
 
 
 #: The cocotb test module that runs inside the simulator.
-TEST_MODULE = "fxshade.sim.cocotb_lobe_tests"
+TEST_MODULE = "fxshade.sim.verify.cocotb_tests"
 
 #: Verilator options for the cocotb build, after cocotb's own.
 BUILD_ARGS = ("-Wno-fatal", "--x-assign", "unique", "--x-initial", "unique")
@@ -129,7 +131,7 @@ def run_bench(config=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, 
         The configuration of the model the outputs are compared with; default ``config``.
         Another one (with the same input formats) shows that the bench detects mismatches.
     cache_dir : path-like, optional
-        See :func:`fxshade.sim.verilator.cache_root`.
+        See :func:`fxshade.sim.tools.cache.cache_root`.
     keep : path-like, optional
         A folder to keep the results XML and the log in; default a temporary one.
 

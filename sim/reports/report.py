@@ -21,8 +21,8 @@ import numpy as np
 from fxshade.model import OPERATION_COUNTS, DatapathConfig, blinn, evaluate, schlick, seed
 from fxshade.model.energy import LOBES, energy_findings, quadrature_error, reflectance
 from fxshade.model.metrics import APPROXIMATIONS, approximation_error, quantization_error
-from . import render
-from .sweep import (COS_FRAC_RANGE, ENERGY_EXPONENTS, ENERGY_INCIDENCES,
+from fxshade.sim.reports import render
+from fxshade.sim.reports.sweep import (COS_FRAC_RANGE, ENERGY_EXPONENTS, ENERGY_INCIDENCES,
                     INTERNAL_FRAC_RANGE, SWEEP_EXPONENTS, Progress, axis_points, grid_points,
                     run_sweep)
 

@@ -2,8 +2,8 @@
 
 from fxshade.model.datapath import default_threads
 
-from .bench import DISTRIBUTIONS, run_bench
-from .cliconfig import add_config_arguments, config_from_args
+from fxshade.sim.reports.bench import DISTRIBUTIONS, run_bench
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
 
 HELP = "measure evaluations/s of the bit-accurate model, float np.power and fxpmath"
 

@@ -5,7 +5,7 @@ import os
 
 from fxshade.model import DatapathConfig, NormKind
 from fxshade.model.sizing import SizingGoal, design
-from .parallel import map_points
+from fxshade.sim.parallel import map_points
 
 HELP = ("search the internal widths and rounding for the cheapest configuration within an "
         "error target, proven over every input")
@@ -87,7 +87,7 @@ def _solve(goal, synth, workdir):
     """The proven winner as a dict; with ``synth`` candidates, chosen by synthesized cost."""
     if not synth:
         return design(goal).to_dict()
-    from .design_synth import choose_by_synthesis
+    from fxshade.sim.synthesis.choose import choose_by_synthesis
     choice = choose_by_synthesis(design(goal, alternatives=synth), goal.target,
                                  os.path.join(workdir, f"out{goal.out_frac}"))
     row = choice.result.to_dict()

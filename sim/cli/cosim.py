@@ -2,7 +2,7 @@
 
 import time
 
-from .cliconfig import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
 
 HELP = "co-simulate the emitted Verilog in Verilator against the bit-accurate model"
 
@@ -44,7 +44,7 @@ def add_arguments(parser):
 
 
 def run(args):
-    from .verilator import build_config, cosim_exhaustive, cosim_random
+    from fxshade.sim.verify.cosim import build_config, cosim_exhaustive, cosim_random
 
     config = config_from_args(args)
     if args.count is not None and args.count < 1:

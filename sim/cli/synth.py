@@ -4,9 +4,9 @@ import json
 import sys
 import tempfile
 
-from .cliconfig import add_config_arguments, config_from_args
-from .designs import DESIGNS, build_design
-from .synth import TARGETS, WASM_NOTE, default_device, synthesize
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.synthesis.designs import DESIGNS, build_design
+from fxshade.sim.synthesis.synth import TARGETS, WASM_NOTE, default_device, synthesize
 
 HELP = "synthesize the lobe unit or a baseline with Yosys and nextpnr (YoWASP), out of context"
 

@@ -1,7 +1,7 @@
 // Streams input vectors through a Verilated lobe unit, one per clock, and writes its outputs.
 //
 // The design is compiled with `--prefix Vdut`; its port names come from macros that
-// fxshade.sim.verilator defines from the Verilog sidecar:
+// fxshade.sim.verify.cosim defines from the Verilog sidecar:
 //
 //   PORT_CLK PORT_RST PORT_IN_VALID PORT_IN_READY PORT_IN_COS PORT_IN_N PORT_OUT_VALID
 //   PORT_OUT_READY PORT_OUT_Y      port names (PORT_IN_N absent when n is a constant)

@@ -2,7 +2,7 @@
 
 import os
 
-from .cliconfig import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
 
 HELP = ("write an offline HTML report (error, energy, error against bit width, rendered "
         "highlights) with its CSV/JSON data and PNG plots")
@@ -24,7 +24,7 @@ def add_arguments(parser):
 
 
 def run(args):
-    from .report import ReportPlan, build_report
+    from fxshade.sim.reports.report import ReportPlan, build_report
     config = config_from_args(args)
     if args.jobs is not None and args.jobs < 1:
         raise ValueError(f"--jobs must be an int >= 1, not {args.jobs}")

@@ -5,7 +5,7 @@ import json
 import numpy as np
 
 from fxshade.model.energy import LOBES, N_RANGE, reflectance
-from .cliconfig import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
 
 HELP = ("directional-hemispherical reflectance R(n, incidence) of the raw, seed, blinn, "
         "blinn-exact, corrected and fixed-point lobes")

@@ -2,8 +2,8 @@
 
 import os
 
-from .cliconfig import add_config_arguments, config_from_args
-from .vectors import exhaustive_blocks, golden_blocks, random_inputs, write_csv, write_hex
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.verify.vectors import exhaustive_blocks, golden_blocks, random_inputs, write_csv, write_hex
 
 HELP = "write golden (cos_code, n_code, y_code) vectors as CSV or $readmemh hex files"
 

@@ -17,8 +17,8 @@ import numpy as np
 
 from fxshade.model import DatapathConfig, evaluate
 
-from .vectors import hex_lines
-from .verilator import CosimReport, _check_vectors, _compare
+from fxshade.sim.verify.vectors import hex_lines
+from fxshade.sim.verify.cosim import CosimReport, _check_vectors, _compare
 
 __all__ = ["icarus_available", "testbench", "simulate_icarus", "cosim_icarus"]
 
@@ -132,7 +132,7 @@ endmodule
 def simulate_icarus(verilog_text, sidecar, cos_codes, n_codes=None, *, backpressure=0.0,
                     gaps=0.0, seed=1):
     """Run the unit in Icarus Verilog on input vectors; return ``(outputs, report)`` as
-    :func:`fxshade.sim.verilator.simulate` does (``report.build`` is None).
+    :func:`fxshade.sim.verify.cosim.simulate` does (``report.build`` is None).
 
     Raises
     ------
@@ -180,7 +180,7 @@ def cosim_icarus(config, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0,
                  model_config=None, max_report=10):
     """Compare the outputs of the emitted Verilog, run in Icarus, with the model.
 
-    Parameters are those of :func:`fxshade.sim.verilator.cosim_vectors`.
+    Parameters are those of :func:`fxshade.sim.verify.cosim.cosim_vectors`.
 
     Returns
     -------

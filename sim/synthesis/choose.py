@@ -10,7 +10,7 @@ import os
 from dataclasses import dataclass, replace
 
 from fxshade.hdl.export import verilog
-from .synth import default_device, synthesize
+from fxshade.sim.synthesis.synth import default_device, synthesize
 
 __all__ = ["SynthesizedChoice", "choose_by_synthesis"]
 

@@ -1,8 +1,8 @@
 """``fxshade compare``: every design side by side at matched output formats.
 
-For each design of :data:`~fxshade.sim.designs.DESIGNS` at the formats of one lobe
+For each design of :data:`~fxshade.sim.synthesis.designs.DESIGNS` at the formats of one lobe
 configuration: the error of its bit-accurate model against float Blinn ``c**n``, its FPGA
-cost and Fmax (:func:`fxshade.sim.synth.synthesize`), and a division check on its netlist.
+cost and Fmax (:func:`fxshade.sim.synthesis.synth.synthesize`), and a division check on its netlist.
 Writes ``compare.csv``, ``compare.json``, ``compare.md`` and ``compare.png`` to a folder.
 
 Error sampling: every cos code from 0 to 1.0 in steps of ``max(1, one // 4096)`` (1.0
@@ -32,9 +32,9 @@ import numpy as np
 
 from fxshade.model import blinn
 
-from .cliconfig import add_config_arguments, config_from_args
-from .designs import DESIGNS, build_design
-from .synth import SynthError, WASM_NOTE, default_device, netlist_cells, synthesize
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.synthesis.designs import DESIGNS, build_design
+from fxshade.sim.synthesis.synth import SynthError, WASM_NOTE, default_device, netlist_cells, synthesize
 
 HELP = "compare the lobe unit with Lyon g=8/32, Schlick and exact pow: error, cost and Fmax"
 

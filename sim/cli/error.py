@@ -3,7 +3,7 @@
 import json
 
 from fxshade.model import error_bound
-from .cliconfig import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
 
 HELP = "measure the error bound (output ulps) against the exact seed function, exhaustively"
 

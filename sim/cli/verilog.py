@@ -5,8 +5,8 @@ import os
 
 from fxshade.model import Pipeline
 
-from .cliconfig import add_config_arguments, config_from_args
-from .vectors import atomic_write
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.verify.vectors import atomic_write
 
 HELP = "write the lobe unit as Verilog (NAME.v) and its interface description (NAME.json)"
 

@@ -1,6 +1,6 @@
 """cocotb tests of the stream protocol of the emitted Verilog, checked against the model.
 
-This module runs inside the simulator; :func:`fxshade.sim.cocotb_bench.run_bench` starts it.
+This module runs inside the simulator; :func:`fxshade.sim.verify.cocotb_bench.run_bench` starts it.
 It reads its parameters from the environment:
 
 ``FXSHADE_COCOTB_SIDECAR``

@@ -4,7 +4,7 @@ import numpy as np
 
 from fxshade.model import blinn, evaluate, schlick, seed_exact
 from fxshade.model.error import check_measurable
-from .cliconfig import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, config_from_args
 
 HELP = "evaluate the unit at one (cos, n) and compare it with the exact and float lobes"
 

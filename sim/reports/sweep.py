@@ -166,7 +166,7 @@ def run_sweep(points, *, progress=True, jobs=None):
     ``jobs`` worker processes (default: the machine's cores) share the points; the rows do
     not depend on their number.
     """
-    from .parallel import map_points
+    from fxshade.sim.parallel import map_points
     bar = Progress(len(points), "sweep", enabled=progress)
     return map_points(sweep_point, points, jobs, on_result=lambda point, row: bar.step(
         f"cos {point.cos_frac} int {point.internal_frac} {point.rounding}"))

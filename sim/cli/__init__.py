@@ -14,17 +14,17 @@ __all__ = ["main", "COMMANDS"]
 
 #: Subcommand name -> module that implements it.
 COMMANDS = {
-    "eval": "fxshade.sim.cmd_eval",
-    "vectors": "fxshade.sim.cmd_vectors",
-    "bench": "fxshade.sim.cmd_bench",
-    "error": "fxshade.sim.cmd_error",
-    "verilog": "fxshade.sim.cmd_verilog",
-    "cosim": "fxshade.sim.cmd_cosim",
-    "synth": "fxshade.sim.cmd_synth",
-    "compare": "fxshade.sim.cmd_compare",
-    "energy": "fxshade.sim.cmd_energy",
-    "report": "fxshade.sim.cmd_report",
-    "design": "fxshade.sim.cmd_design",
+    "eval": "fxshade.sim.cli.eval",
+    "vectors": "fxshade.sim.cli.vectors",
+    "bench": "fxshade.sim.cli.bench",
+    "error": "fxshade.sim.cli.error",
+    "verilog": "fxshade.sim.cli.verilog",
+    "cosim": "fxshade.sim.cli.cosim",
+    "synth": "fxshade.sim.cli.synth",
+    "compare": "fxshade.sim.cli.compare",
+    "energy": "fxshade.sim.cli.energy",
+    "report": "fxshade.sim.cli.report",
+    "design": "fxshade.sim.cli.design",
 }
 
 
