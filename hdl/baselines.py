@@ -16,8 +16,7 @@ sample per clock, and reset valid bits only. Their multipliers are
 lobe unit applies to them as well.
 """
 
-from amaranth.back import verilog as amaranth_verilog
-from amaranth.hdl import Cat, Elaboratable, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -25,10 +24,9 @@ from fxshade.model.baselines import PowConfig, SchlickConfig
 from fxshade.model.fixed import Rounding
 
 from .dsp import Multiplier, MULTIPLIER_TARGETS, multiplier_latency
-from .export import check_module_name
-from .fixed import clamp_unit, narrow, requantize, shape_of
+from .fixed import clamp_unit, name_unused, narrow, requantize, shape_of
 
-__all__ = ["PipelinedDivider", "SchlickUnit", "PowUnit", "verilog"]
+__all__ = ["PipelinedDivider", "SchlickUnit", "PowUnit", "schlick_latency", "pow_latency"]
 
 
 def _check_target(target, behavioural):
@@ -77,6 +75,27 @@ class _Columns:
         for index in range(multiplier.latency):
             values = self.register(values, f"{name}_d{index}")
         return values, multiplier.p
+
+
+def schlick_latency(config, target="generic"):
+    """Clock edges from acceptance to presentation of :class:`SchlickUnit`, without stalls:
+    the clamp, the multiplier ``n d`` (its latency on ``target``), the denominator, one column
+    per quotient bit and the output rounding."""
+    mul = multiplier_latency(config.cos.frac_bits + 1, config.n.word_bits, target)
+    return 3 + mul + config.quotient_bits
+
+
+def _pow_stage_has_multiplier(config, bit):
+    return bit >= 1 or bit < config.stages - 1
+
+
+def pow_latency(config, target="generic"):
+    """Clock edges from acceptance to presentation of :class:`PowUnit`, without stalls: the
+    clamp, one column plus the multiplier latency per exponent bit, the output rounding."""
+    width = config.internal.fmt.word_bits
+    mul = multiplier_latency(width, width, target)
+    return 2 + sum(1 + (mul if _pow_stage_has_multiplier(config, bit) else 0)
+                   for bit in range(config.stages))
 
 
 def _stall_logic(m, unit):
@@ -150,6 +169,11 @@ class PipelinedDivider(wiring.Component):
             trial = Signal(signed(self._width + 2), name=f"trial{stage}")
             m.d.comb += trial.eq(doubled - den)
             fits = ~trial[-1]
+            # The remainder stays below den: the bit above its width is never read, and after
+            # the last stage only the sign is.
+            last = stage == self._quotient_bits - 1
+            name_unused(m, trial[:self._width + 1] if last else trial[self._width],
+                        f"trial{stage}_top")
             next_remainder = Signal(unsigned(self._width), name=f"remainder{stage}",
                                     reset_less=True)
             next_den = Signal(unsigned(self._width), name=f"den{stage}", reset_less=True)
@@ -227,9 +251,7 @@ class SchlickUnit(_BaselineUnit):
 
     @property
     def latency(self):
-        config = self._config
-        mul = multiplier_latency(config.cos.frac_bits + 1, config.n.word_bits, self._target)
-        return 3 + mul + config.quotient_bits
+        return schlick_latency(self._config, self._target)
 
     def elaborate(self, platform):
         m = Module()
@@ -258,11 +280,10 @@ class SchlickUnit(_BaselineUnit):
         m.d.comb += [divider.en.eq(en), divider.num.eq(live["num"]),
                      divider.den.eq(live["den"])]
         columns.count += divider.latency
-        if config.out.rounding is Rounding.NEAREST:
-            y = (divider.q + 1) >> 1
-        else:
-            y = divider.q
-        live = columns.register({"y": narrow(y.as_unsigned(), config.out.fmt.word_bits)}, "out")
+        # The quotient has one bit more than the output with NEAREST: round it half up.
+        y = requantize(m, divider.q, config.quotient_bits - 1, config.out.fmt,
+                       config.out.rounding, name="y")
+        live = columns.register({"y": y}, "out")
         assert columns.count == self.latency, (columns.count, self.latency)
 
         m.d.comb += [
@@ -308,14 +329,11 @@ class PowUnit(_BaselineUnit):
         return self._config.multipliers
 
     def _stage_has_multiplier(self, bit):
-        return bit >= 1 or bit < self._config.stages - 1
+        return _pow_stage_has_multiplier(self._config, bit)
 
     @property
     def latency(self):
-        width = self._config.internal.fmt.word_bits
-        mul = multiplier_latency(width, width, self._target)
-        return 2 + sum(1 + (mul if self._stage_has_multiplier(bit) else 0)
-                       for bit in range(self._config.stages))
+        return pow_latency(self._config, self._target)
 
     def elaborate(self, platform):
         m = Module()
@@ -365,73 +383,3 @@ class PowUnit(_BaselineUnit):
             self.output.payload.eq(live["y"]),
         ]
         return m
-
-
-class _NamedPorts(Elaboratable):
-    """A unit with plain port signals named as the lobe unit's Verilog ports."""
-
-    def __init__(self, unit):
-        self.unit = unit
-        self.ports = {
-            "in_valid": Signal(name="in_valid"), "in_ready": Signal(name="in_ready"),
-            "in_cos": Signal(unit.input.payload.cos.shape(), name="in_cos"),
-            "in_n": Signal(unit.input.payload.n.shape(), name="in_n"),
-            "out_valid": Signal(name="out_valid"), "out_ready": Signal(name="out_ready"),
-            "out_y": Signal(unit.output.payload.shape(), name="out_y"),
-        }
-
-    def elaborate(self, platform):
-        m = Module()
-        m.submodules.unit = unit = self.unit
-        ports = self.ports
-        m.d.comb += [
-            unit.input.valid.eq(ports["in_valid"]),
-            ports["in_ready"].eq(unit.input.ready),
-            unit.input.payload.cos.eq(ports["in_cos"]),
-            unit.input.payload.n.eq(ports["in_n"]),
-            ports["out_valid"].eq(unit.output.valid),
-            unit.output.ready.eq(ports["out_ready"]),
-            ports["out_y"].eq(unit.output.payload),
-        ]
-        return m
-
-
-def verilog(unit, name):
-    """The Verilog of a baseline unit and a sidecar like the lobe unit's.
-
-    Parameters
-    ----------
-    unit : SchlickUnit or PowUnit
-    name : str
-        The top module's name. Submodules keep their own modules (``<name>.unit.divider`` and
-        so on), so that a netlist shows the divider.
-
-    Returns
-    -------
-    verilog_text : str
-        Ports ``clk``, ``rst`` (synchronous, active high) and ``in_valid``, ``in_ready``,
-        ``in_cos``, ``in_n``, ``out_valid``, ``out_ready``, ``out_y``; no source locations.
-    sidecar : dict
-        ``"top"``, ``"latency_cycles"``, ``"ports"`` (``{role: {"name", "width"}}``) and
-        ``"config"``.
-    """
-    if not isinstance(unit, (SchlickUnit, PowUnit)):
-        raise TypeError(f"unit must be a SchlickUnit or a PowUnit, not {type(unit).__name__}")
-    check_module_name(name)
-    top = _NamedPorts(unit)
-    text = amaranth_verilog.convert(top, name=name, ports=list(top.ports.values()),
-                                    emit_src=False)
-    # The header names the Yosys build, with its build machine's paths: not ours to emit.
-    lines = text.splitlines()
-    if lines and lines[0].startswith("/* Generated by"):
-        lines[0] = "/* Generated by fxshade: a baseline unit; see its sidecar. */"
-    text = "\n".join(lines) + "\n"
-    sidecar = {
-        "top": name,
-        "latency_cycles": unit.latency,
-        "ports": {"clk": {"name": "clk", "width": 1}, "rst": {"name": "rst", "width": 1},
-                  **{role: {"name": role, "width": len(signal)}
-                     for role, signal in top.ports.items()}},
-        "config": unit.config.to_dict(),
-    }
-    return text, sidecar

@@ -31,7 +31,7 @@ from amaranth.lib.wiring import In, Out
 
 from fxshade.model.sizing import DSP_WIDTHS
 
-from .fixed import _name_unused
+from .fixed import name_unused
 
 __all__ = ["Multiplier", "multiplier_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
            "ECP5_DSP_LATENCY"]
@@ -255,7 +255,7 @@ class Multiplier(wiring.Component):
         high = Signal(width - half + 1, name=f"{name}_high")
         m.d.comb += high.eq(Cat(carry, x_high, C(0, width - half - x_bits))
                             + Cat(C(1, 1), y_high, C(0, width - half - y_bits)))
-        _name_unused(m, high[0], f"{name}_carry_in")
+        name_unused(m, high[0], f"{name}_carry_in")
         return Cat(below, low, high[1:])
 
     def _tile(self, m, a_limb, b_limb, name):

@@ -8,7 +8,7 @@ from amaranth.hdl import C, Cat, Mux, Signal, signed, unsigned
 
 from fxshade.model.fixed import Rounding
 
-__all__ = ["shape_of", "narrow", "clamp_unit", "requantize", "requantize_difference"]
+__all__ = ["shape_of", "narrow", "clamp_unit", "requantize", "requantize_difference", "name_unused"]
 
 
 def shape_of(fmt):
@@ -16,7 +16,7 @@ def shape_of(fmt):
     return signed(fmt.word_bits) if fmt.signed else unsigned(fmt.word_bits)
 
 
-def _name_unused(m, bits, name):
+def name_unused(m, bits, name):
     # Bits dropped on purpose by a rounding. They are read by an OR whose one-bit result goes
     # nowhere but to a signal named "..._unused", which Verilator's lint takes as intentionally
     # unused and "keep" saves from Yosys's clean-up; synthesis removes the OR. So no wire of the
@@ -86,7 +86,7 @@ def requantize(m, value, from_frac, fmt, rounding, *, name):
         rounded = Signal(sum_.shape(), name=f"{name}_rounded")
         m.d.comb += rounded.eq(sum_)
         value = rounded
-    _name_unused(m, value[:shift], f"{name}_low")
+    name_unused(m, value[:shift], f"{name}_low")
     m.d.comb += result.eq(narrow(value[shift:], fmt.word_bits))
     return result
 
@@ -157,9 +157,9 @@ def requantize_difference(m, minuend, value, from_frac, fmt, rounding, *, name, 
     start = max(shift, 0)
     stop = min(start + fmt.word_bits - max(-shift, 0), len(difference) - 1)
     if start:
-        _name_unused(m, difference[:start], f"{name}_low")
+        name_unused(m, difference[:start], f"{name}_low")
     if stop < len(difference) - 1:
-        _name_unused(m, difference[stop:-1], f"{name}_high")
+        name_unused(m, difference[stop:-1], f"{name}_high")
     magnitude = narrow(difference[start:stop].as_unsigned() << max(-shift, 0), fmt.word_bits)
     # An AND with the inverted sign rather than a multiplexer to 0: Yosys would map the latter
     # onto the register's synchronous reset, which on ECP5 shares its LUT with the clock enable

@@ -45,6 +45,16 @@ def _check_out(out, name="out"):
                          f"{out.fmt.frac_bits + 1}, not {out.fmt.word_bits}")
 
 
+def _check_keys(data, keys, name):
+    if not isinstance(data, dict):
+        raise ValueError(f"a {name} must be a JSON object, not {type(data).__name__}")
+    missing = [key for key in keys if key not in data]
+    unknown = sorted(set(data) - set(keys))
+    if missing or unknown:
+        raise ValueError(f"a {name} has the keys {', '.join(keys)}; "
+                         f"missing: {missing or 'none'}, unknown: {unknown or 'none'}")
+
+
 def _clamped_cos(cos_code, fmt):
     c = check_codes(cos_code, fmt, "cos_code")
     return np.clip(c, 0, fmt.one)
@@ -138,6 +148,13 @@ class SchlickConfig:
 
     def to_dict(self):
         return {"cos": self.cos.to_dict(), "n": self.n.to_dict(), "out": self.out.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data):
+        """The inverse of :meth:`to_dict`; raises ValueError naming a missing or bad key."""
+        _check_keys(data, ("cos", "n", "out"), cls.__name__)
+        return cls(cos=FixedFormat.from_dict(data["cos"], "cos"),
+                   n=FixedFormat.from_dict(data["n"], "n"), out=Stage.from_dict(data["out"], "out"))
 
 
 def schlick_evaluate(cos_code, n_code, config=None):
@@ -265,6 +282,15 @@ class PowConfig:
     def to_dict(self):
         return {"cos": self.cos.to_dict(), "n": self.n.to_dict(),
                 "internal": self.internal.to_dict(), "out": self.out.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data):
+        """The inverse of :meth:`to_dict`; raises ValueError naming a missing or bad key."""
+        _check_keys(data, ("cos", "n", "internal", "out"), cls.__name__)
+        return cls(cos=FixedFormat.from_dict(data["cos"], "cos"),
+                   n=FixedFormat.from_dict(data["n"], "n"),
+                   internal=Stage.from_dict(data["internal"], "internal"),
+                   out=Stage.from_dict(data["out"], "out"))
 
 
 def pow_evaluate(cos_code, n_code, config=None):

@@ -8,7 +8,9 @@ import pytest
 from amaranth.hdl import ClockDomain, Elaboratable, Module
 from amaranth.sim import Simulator
 
-from fxshade.hdl.baselines import PipelinedDivider, PowUnit, SchlickUnit, verilog
+from fxshade.hdl.baselines import PipelinedDivider, PowUnit, SchlickUnit, schlick_latency
+from fxshade.hdl.export import verilog
+from fxshade.hdl.units import Pow, Schlick
 from fxshade.hdl.dsp import Multiplier, multiplier_latency
 from fxshade.hdl.lobe import LobeUnit
 from fxshade.model import DatapathConfig, FixedFormat, Rounding, Stage, evaluate
@@ -276,13 +278,16 @@ def test_multiplier_split_adders_adds_one_cycle_with_a_tree():
 
 
 def test_baseline_verilog_export():
-    text, sidecar = verilog(SchlickUnit(schlick_small()), "schlick")
+    text, sidecar = verilog(Schlick(schlick_small()), "schlick")
     assert "module schlick(" in text and "divider" in text
-    assert sidecar["latency_cycles"] == SchlickUnit(schlick_small()).latency
+    assert sidecar["kind"] == "schlick" and sidecar["options"] == {"multiplier": "generic"}
+    assert sidecar["latency_cycles"] == Schlick(schlick_small()).latency == \
+        schlick_latency(schlick_small())
     assert sidecar["ports"]["out_y"]["width"] == 7
+    assert SchlickConfig.from_dict(sidecar["config"]) == schlick_small()
     assert "/work" not in text and "src" not in text
     with pytest.raises(ValueError, match="name"):
-        verilog(PowUnit(pow_small()), "1bad")
+        verilog(Pow(pow_small()), "1bad")
 
 
 def _pipeline_has_multiplier_option():

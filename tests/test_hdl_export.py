@@ -10,7 +10,13 @@ import sys
 import numpy as np
 import pytest
 
-from fxshade.hdl.export import PORT_ROLES, rtlil_text, run_yosys, verilog, verilog_text
+from fxshade.hdl import export
+from fxshade.hdl.export import SIDECAR_KEYS, rtlil_text, run_yosys, verilog, verilog_text
+from fxshade.hdl.unit import port_roles
+from fxshade.hdl.units import Lobe
+
+PORT_ROLES = ("clk", "rst", "in_valid", "in_ready", "in_cos", "in_n", "out_valid", "out_ready",
+              "out_y")
 from fxshade.hdl.lobe import latency
 from fxshade.model import DatapathConfig, Pipeline, error_bound
 from fxshade.sim import cli
@@ -110,13 +116,18 @@ def test_ecp5_multipliers_are_dsp_instances_in_one_flat_module():
 def test_sidecar():
     config = CONFIGS["narrow-seed-norm"]
     text, sidecar = verilog(config, name="my_lobe")
-    assert set(sidecar) == {"top", "latency_cycles", "ports", "formats", "config",
-                            "max_error_ulp"}
+    assert tuple(sidecar) == SIDECAR_KEYS
+    assert sidecar["kind"] == "lobe" and sidecar["options"] == {}
+    # The error bound is a separate step (fxshade verilog adds it), not the emitter's.
+    assert "max_error_ulp" not in sidecar
     assert sidecar["top"] == "my_lobe"
     assert sidecar["latency_cycles"] == latency(config) == 8
-    assert list(sidecar["ports"]) == list(PORT_ROLES)
+    assert list(sidecar["ports"]) == list(PORT_ROLES) == list(port_roles(Lobe(config)))
     assert {role: port["name"] for role, port in sidecar["ports"].items()} == \
         {role: role for role in PORT_ROLES}
+    inputs = {"clk", "rst", "in_valid", "in_cos", "in_n", "out_ready"}
+    assert {role: port["direction"] for role, port in sidecar["ports"].items()} == \
+        {role: "input" if role in inputs else "output" for role in PORT_ROLES}
     widths = {role: port["width"] for role, port in sidecar["ports"].items()}
     assert widths == {"clk": 1, "rst": 1, "in_valid": 1, "in_ready": 1,
                       "in_cos": config.cos.word_bits, "in_n": config.n.word_bits,
@@ -124,7 +135,6 @@ def test_sidecar():
     assert sidecar["formats"] == {"cos": config.cos.to_dict(), "n": config.n.to_dict(),
                                   "y": config.out.fmt.to_dict()}
     assert DatapathConfig.from_dict(sidecar["config"]) == config
-    assert sidecar["max_error_ulp"] == error_bound(config).max_ulp
     json.dumps(sidecar)
     # The Verilog's module has exactly these ports, with these widths and directions.
     assert re.search(r"^module my_lobe\(", text, re.M)
@@ -176,7 +186,7 @@ def test_rejects_bad_names():
     for name in ("1lobe", "my-lobe", "a b", "", "\\escaped", "lobé"):
         with pytest.raises(ValueError, match="name must be a plain Verilog identifier"):
             verilog_text(CONFIGS["narrow"], name=name)
-    with pytest.raises(TypeError, match="config must be a DatapathConfig"):
+    with pytest.raises(TypeError, match="unit must be a Unit or a DatapathConfig"):
         verilog_text({"cos": None})
 
 
@@ -199,6 +209,8 @@ def test_cli_writes_verilog_and_sidecar(tmp_path, capsys):
     assert config == CONFIGS["narrow-n-const"].replace(pipeline=Pipeline("single", 0, 1))
     text, expected = verilog(config, name="unit")
     assert out.read_text() == text
+    # The command adds the model's error bound to the emitter's sidecar.
+    assert sidecar.pop("max_error_ulp") == error_bound(config).max_ulp
     assert sidecar == expected
     # --name renames the module, not the files.
     assert cli.main(["verilog", "--cos-frac", "6", "--n-bits", "4", "--internal-frac", "8",
@@ -213,7 +225,9 @@ def test_cli_rejects_a_non_verilog_output(tmp_path, capsys):
 
 _EQUIVALENCE_SCRIPT = """\
 read_rtlil design.il
+hierarchy -top {name}
 proc
+flatten
 attrmap -remove init
 rename {name} gold
 design -stash gold
@@ -239,6 +253,11 @@ def test_exported_verilog_is_equivalent_to_the_design(name):
     register. (Deeper pipelines need more induction than this quick check gives; there the
     Verilator co-simulation is the check.)"""
     config = CONFIGS[name]
+    rtlil = rtlil_text(config)
+    # The clean-up's Verilog, before the export frees the flattened names of their `unit.`
+    # prefix (a renaming, which the co-simulations check), so that registers match by name.
+    gate = run_yosys(export._YOSYS_SCRIPT, {"design.il": rtlil,
+                                            "equal_width.v": export._equal_width_techmap()})
     outputs = run_yosys(_EQUIVALENCE_SCRIPT.format(name="fxshade_lobe"),
-                        {"design.il": rtlil_text(config), "design.v": cached_text(name)})
+                        {"design.il": rtlil, "design.v": gate["design.v"]})
     assert "Equivalence successfully proven!" in outputs["yosys.log"]

@@ -49,7 +49,7 @@ COLUMNS = ("design", "description", "multipliers", "device", "max_abs_err", "rms
 
 
 def add_arguments(parser):
-    add_config_arguments(parser)
+    add_config_arguments(parser, pipeline=True)
     parser.add_argument("-o", "--output", metavar="DIR", required=True,
                         help="folder for compare.{csv,json,md,png} and the tools' work folders")
     parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"], default="ecp5",
@@ -60,11 +60,6 @@ def add_arguments(parser):
     parser.add_argument("--fallback-device", default="85k", metavar="DEV",
                         help="ecp5: place designs with more DSP blocks than the device has on "
                              "this one instead (default 85k; 'none' to skip them)")
-    parser.add_argument("--multiplier", "--dsp", dest="dsp", choices=["generic", "ecp5"],
-                        default="generic",
-                        help="multiplier mapping of every design (default generic: inferred "
-                             "by Yosys; ecp5: MULT18X18D with its registers); the lone "
-                             "multiplier, the Fmax reference, is always inferred")
     parser.add_argument("--designs", nargs="+", choices=DESIGNS, default=list(DESIGNS),
                         metavar="NAME", help=f"a subset of {', '.join(DESIGNS)}")
     parser.add_argument("--no-synth", action="store_true",
@@ -101,7 +96,10 @@ def error_metrics(design):
 
 def division_check(design, workdir, progress):
     """Division cells and divider modules of the design's netlist (module documentation)."""
-    cells = netlist_cells(design.verilog, design.top, workdir, progress=progress)
+    if design.rtlil is not None:
+        cells = netlist_cells(design.rtlil, design.top, workdir, progress=progress, rtlil=True)
+    else:
+        cells = netlist_cells(design.verilog, design.top, workdir, progress=progress)
     division = sum(count for module in cells.values() for cell, count in module.items()
                    if cell in DIVISION_CELLS)
     dividers = [name for name in cells if name.split(".")[-1] == "divider"]
@@ -238,7 +236,7 @@ def run(args):
         if name == "pow" and config.n.frac_bits:
             _progress("pow skipped: square and multiply needs an integer n")
             continue
-        dsp = "generic" if name == "multiplier" else args.dsp
+        dsp = "generic" if name == "multiplier" else config.pipeline.multiplier
         notes = []
         try:
             design = build_design(name, config, dsp=dsp)
@@ -286,7 +284,7 @@ def run(args):
                               f"({config.out.rounding.value}), squarings "
                               f"{config.squarings}, internal {config.squares[0].fmt}",
             "error_sampling": f"{len(cos)} cos codes in [0, 1] x {len(n)} n codes",
-            "dsp_mapping": args.dsp}
+            "dsp_mapping": config.pipeline.multiplier}
     write_outputs(rows, ratios, meta, output)
     print((output / "compare.md").read_text(encoding="utf-8"))
     failed = [row["design"] for row in rows if row.get("division_ok") is False]

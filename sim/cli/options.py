@@ -4,15 +4,22 @@
 no ``--config``, the flags modify the default configuration.
 """
 
-from fxshade.model import DatapathConfig, FixedFormat, Normalization, NormKind, Rounding, Stage
+from fxshade.hdl.units import MULTIPLIER_MAPPINGS
+from fxshade.model import (DatapathConfig, FixedFormat, Normalization, NormKind, Pipeline,
+                           Rounding, Stage)
 from fxshade.model.fixed import MAX_CODE_BITS
 
-__all__ = ["add_config_arguments", "config_from_args"]
+__all__ = ["add_config_arguments", "add_pipeline_arguments", "config_from_args",
+           "load_config_file", "base_unit_from_args", "unit_from_args", "PIPELINE_FLAGS"]
 
 
-def add_config_arguments(parser):
+def add_config_arguments(parser, *, pipeline=False):
+    """The configuration flags; with ``pipeline``, also the flags of the RTL's pipeline (for
+    the commands that build hardware: verilog, cosim, synth, compare, design)."""
     group = parser.add_argument_group("configuration (flags override --config)")
-    group.add_argument("--config", metavar="FILE", help="JSON configuration file")
+    group.add_argument("--config", metavar="FILE",
+                       help="JSON configuration file, or the sidecar JSON of `fxshade verilog` "
+                            "(its config)")
     group.add_argument("--cos-frac", type=int, metavar="F",
                        help="fraction bits of the signed cos input (default 16)")
     group.add_argument("--n-bits", type=int, metavar="B", help="word bits of n (default 10)")
@@ -38,6 +45,106 @@ def add_config_arguments(parser):
                        help="fraction bits of the constant 1/B (default 32)")
     group.add_argument("--n-const", type=int, metavar="CODE",
                        help="fix n to this code at elaboration")
+
+
+    if pipeline:
+        add_pipeline_arguments(parser)
+
+
+def add_pipeline_arguments(parser):
+    group = parser.add_argument_group("pipelining (override the configuration's pipeline)")
+    group.add_argument("--registers", choices=["single", "every"],
+                       help="one output register, or a register after the clamp and after "
+                            "every multiplication (default every)")
+    group.add_argument("--mul-input-regs", type=int, metavar="R",
+                       help="extra registers before each multiplication (0 to 4; default 0)")
+    group.add_argument("--mul-output-regs", type=int, metavar="R",
+                       help="extra registers after each multiplication (0 to 4; default 0)")
+    group.add_argument("--multiplier", choices=list(MULTIPLIER_MAPPINGS),
+                       help="multiplications of two variables as inferred a * b (generic, "
+                            "default) or as ECP5 MULT18X18D blocks with their registers (ecp5); "
+                            "the baselines' multiplications too")
+    group.add_argument("--split-adders", action="store_const", const=True,
+                       help="register columns before the output rounding and the clamp of t "
+                            "(two cycles more; with --multiplier ecp5 also the last adder of "
+                            "each DSP adder tree in two halves, one cycle more each)")
+
+
+PIPELINE_FLAGS = ("registers", "mul_input_regs", "mul_output_regs", "multiplier", "split_adders")
+
+
+def load_config_file(path):
+    """The JSON file ``path`` as ``(config dict, sidecar or None)``: a configuration, or a
+    sidecar of ``fxshade verilog``, whose ``config`` field is the configuration."""
+    import json
+    try:
+        with open(path, encoding="utf-8") as file:
+            data = json.load(file)
+    except OSError as error:
+        raise ValueError(f"--config: cannot read {path!r} ({error.strerror})") from None
+    except json.JSONDecodeError as error:
+        raise ValueError(f"--config: {path!r} is not JSON ({error})") from None
+    if isinstance(data, dict) and "config" in data and "top" in data:
+        return data["config"], data
+    return data, None
+
+
+def base_unit_from_args(args):
+    """The unit of a sidecar given to ``--config``, or None for a plain configuration."""
+    if not getattr(args, "config", None):
+        return None
+    _, sidecar = load_config_file(args.config)
+    if sidecar is None:
+        return None
+    from fxshade.hdl.units import unit_from_sidecar
+    return unit_from_sidecar(sidecar)
+
+
+def _base_config(args):
+    if not args.config:
+        return DatapathConfig()
+    data, sidecar = load_config_file(args.config)
+    if sidecar is not None and sidecar.get("kind", "lobe") != "lobe":
+        raise ValueError(f"--config: {args.config!r} is the sidecar of a "
+                         f"{sidecar['kind']} unit; this command takes a lobe configuration")
+    try:
+        return DatapathConfig.from_dict(data)
+    except (TypeError, KeyError) as error:
+        raise ValueError(f"--config: {args.config!r}: {error}") from None
+
+
+def _with_pipeline(config, args):
+    changes = {name: getattr(args, name) for name in PIPELINE_FLAGS
+               if getattr(args, name, None) is not None}
+    for name in ("mul_input_regs", "mul_output_regs"):
+        if name in changes:
+            _check_range(f"--{name.replace('_', '-')}", changes[name], 0, 4)
+    if not changes:
+        return config
+    return config.replace(pipeline=Pipeline(**{**config.pipeline.to_dict(), **changes}))
+
+
+def unit_from_args(args):
+    """The unit a hardware command acts on: ``--design`` at the configuration's formats, else
+    the unit of a sidecar given to ``--config`` (its kind and configuration, the flags
+    applied to a lobe's), else the lobe of the configuration."""
+    from fxshade.hdl.units import Lobe, design_unit
+    design = getattr(args, "design", None)
+    base = base_unit_from_args(args)
+    if base is not None and base.kind != "lobe":
+        if design is not None and design != base.kind:
+            raise ValueError(f"--design {design} contradicts --config, the sidecar of a "
+                             f"{base.kind} unit")
+        given = [name for name in (*_WIDTH_FLAGS, *PIPELINE_FLAGS)
+                 if getattr(args, name, None) is not None]
+        if given:
+            raise ValueError(f"--config is the sidecar of a {base.kind} unit: its formats are "
+                             f"fixed, so --{given[0].replace('_', '-')} does not apply")
+        return base
+    config = config_from_args(args)
+    if design is None:
+        return Lobe(config)
+    return design_unit(design, config)
 
 
 _WIDTH_FLAGS = ("cos_frac", "n_bits", "n_frac", "t_frac", "internal_frac", "rounding",
@@ -66,7 +173,7 @@ def config_from_args(args):
     or n fraction bits or the squarings change, and the output grows integer bits when the
     normalization needs them.
     """
-    base = DatapathConfig.load(args.config) if args.config else DatapathConfig()
+    base = _with_pipeline(_base_config(args), args)
     given = {name: getattr(args, name) for name in _WIDTH_FLAGS
              if getattr(args, name, None) is not None}
     if not given:

@@ -12,16 +12,12 @@ HELP = "synthesize the lobe unit or a baseline with Yosys and nextpnr (YoWASP), 
 
 
 def add_arguments(parser):
-    add_config_arguments(parser)
+    add_config_arguments(parser, pipeline=True)
     parser.add_argument("--target", choices=TARGETS, default="ecp5",
                         help="FPGA family (default ecp5)")
     parser.add_argument("--design", choices=DESIGNS, default="lobe",
                         help="the lobe unit (default), Lyon g = 8 or 32, Schlick, exact pow, or "
                              "a lone 18x18 multiplier; all at the configuration's formats")
-    parser.add_argument("--multiplier", "--dsp", dest="dsp", choices=["generic", "ecp5"],
-                        default="generic",
-                        help="multiplier mapping: inferred by Yosys (generic, default) or "
-                             "MULT18X18D with its internal registers (ecp5)")
     parser.add_argument("--device", help="ecp5: 12k, 25k (default), 45k, 85k; ice40: up5k "
                                          "(default), u4k, hx8k, ...; xilinx: xc7 (default), xcu")
     parser.add_argument("--package", help="nextpnr package (default CABGA256 on ECP5, sg48 "
@@ -39,7 +35,9 @@ def add_arguments(parser):
 def run(args):
     config = config_from_args(args)
     device = default_device(args.target, args.device, args.package, args.speed)
-    design = build_design(args.design, config, dsp=args.dsp)
+    if args.freq is not None and not 1 <= args.freq <= 2000:
+        raise ValueError(f"--freq must lie in [1, 2000] MHz, not {args.freq}")
+    design = build_design(args.design, config)
     print(f"fxshade synth: {design.description} on {device.describe()}; {WASM_NOTE}",
           file=sys.stderr, flush=True)
     with tempfile.TemporaryDirectory(prefix="fxshade-synth-") as scratch:
@@ -52,6 +50,9 @@ def run(args):
         data = result.to_dict()
         data["design"] = args.design
         data["description"] = design.description
+        if design.unit is not None:
+            from fxshade.hdl.export import sidecar
+            data["unit"] = sidecar(design.unit)
         print(json.dumps(data, indent=2, sort_keys=True))
     else:
         print(f"{design.description}")

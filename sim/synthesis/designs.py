@@ -1,22 +1,23 @@
 """The designs that ``fxshade synth`` and ``fxshade compare`` build, at matched formats.
 
-Every design is built from one lobe configuration: the lobe unit itself, Lyon's lobe with
-g = 8 and g = 32 (the same unit with 3 and 5 squarings), Schlick's lobe and the exact pow with
-the same cos, n and output formats, and a lone 18 x 18 multiplier between fabric registers,
-the reference for Fmax.
+Every design is built from one lobe configuration: the units of :data:`DESIGNS`
+(:func:`fxshade.hdl.units.design_unit`: the lobe unit itself, Lyon's lobe with g = 8 and g = 32,
+Schlick's lobe and the exact pow at the same cos, n and output formats, every multiplication
+mapped as the configuration's ``pipeline.multiplier`` says) and a lone 18 x 18 multiplier
+between fabric registers, the reference for Fmax.
 """
 
 from dataclasses import dataclass, fields, replace
 
-from fxshade.model import DatapathConfig, FixedFormat, Stage, blinn, evaluate, lyon, schlick
-from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schlick_evaluate
+from fxshade.hdl.units import DESIGNS as UNIT_DESIGNS, design_unit, lyon_config
+from fxshade.model import DatapathConfig, FixedFormat
 
 __all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "lobe_with_multiplier",
            "LONE_MULTIPLIER_BITS"]
 
 
 #: Names of the designs, in the order of reports.
-DESIGNS = ("lobe", "lyon8", "lyon32", "schlick", "pow", "multiplier")
+DESIGNS = UNIT_DESIGNS + ("multiplier",)
 
 #: Operand width of the lone multiplier: one MULT18X18D.
 LONE_MULTIPLIER_BITS = 18
@@ -26,50 +27,52 @@ LONE_MULTIPLIER_BITS = 18
 class Design:
     """A design ready for synthesis.
 
-    ``evaluate(cos_code, n_code)`` is its bit-accurate model (None for the lone multiplier),
-    ``reference(c, n)`` the real function it implements (floats), ``output_format`` the
-    format of its output codes and ``config`` its configuration.
+    ``unit`` is its :class:`~fxshade.hdl.unit.Unit` (None for the lone multiplier), whose
+    ``evaluate`` is its bit-accurate model and ``reference(c, n)`` the real function it
+    implements (floats); ``rtlil`` is its RTLIL with the hierarchy kept, for netlist checks.
     """
     name: str
     top: str
     verilog: str
     latency_cycles: int
     description: str
-    config: object = None
-    evaluate: object = None
-    output_format: FixedFormat = None
-    reference: object = None
+    unit: object = None
+    rtlil: str = None
 
+    @property
+    def config(self):
+        return None if self.unit is None else self.unit.config
 
-def lyon_config(config, squarings):
-    """``config`` with ``squarings`` squarings (g = 2**squarings), otherwise unchanged.
+    @property
+    def output_format(self):
+        return None if self.unit is None else self.unit.output_format()
 
-    An exact t stays exact (its fraction bits grow with k); every squaring takes the format of
-    the configuration's last one.
-    """
-    if not isinstance(config, DatapathConfig):
-        raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
-    t = config.t
-    if t.fmt == config.t_full_format:
-        frac = config.cos.frac_bits + config.n.frac_bits + squarings
-        t = Stage(FixedFormat(False, frac + 1, frac), t.rounding)
-    squares = tuple(config.squares[:squarings]) + \
-        (config.squares[-1],) * max(0, squarings - config.squarings)
-    return config.replace(t=t, squares=squares)
+    @property
+    def evaluate(self):
+        """``evaluate(cos_code, n_code)`` -> output codes, broadcast; None for the lone
+        multiplier."""
+        if self.unit is None:
+            return None
+        unit = self.unit
+
+        def evaluate(cos_code, n_code):
+            import numpy as np
+            cos_code, n_code = np.broadcast_arrays(cos_code, n_code)
+            inputs = {"cos": cos_code.reshape(-1)}
+            if "n" in unit.input_formats:
+                inputs["n"] = n_code.reshape(-1)
+            return unit.evaluate(inputs)["y"].reshape(cos_code.shape)
+        return evaluate
+
+    @property
+    def reference(self):
+        return None if self.unit is None else self.unit.reference
 
 
 def lobe_with_multiplier(config, dsp):
-    """``config`` whose pipeline maps its variable multiplications onto ``dsp``.
-
-    Raises
-    ------
-    ValueError
-        If the lobe unit's :class:`~fxshade.model.config.Pipeline` has no ``multiplier``
-        option.
-    """
-    if not any(f.name == "multiplier" for f in fields(config.pipeline)):
-        raise ValueError(f"the lobe unit's pipeline has no multiplier option: dsp={dsp!r} "
-                         f"applies to the baselines only here")
+    """``config`` whose pipeline maps its variable multiplications onto ``dsp``."""
+    if not isinstance(config, DatapathConfig):
+        raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
     return config.replace(pipeline=replace(config.pipeline, multiplier=dsp))
 
 
@@ -108,7 +111,7 @@ def _lone_multiplier(dsp):
             f"{bits} x {bits} {dsp} Multiplier between fabric registers")
 
 
-def build_design(name, config=None, *, dsp="generic"):
+def build_design(name, config=None, *, dsp=None):
     """Build one of :data:`DESIGNS` at the formats of the lobe configuration ``config``.
 
     Parameters
@@ -116,50 +119,27 @@ def build_design(name, config=None, *, dsp="generic"):
     name : str
         ``lobe``, ``lyon8``, ``lyon32``, ``schlick``, ``pow`` or ``multiplier``.
     config : DatapathConfig, optional
-        The lobe configuration whose cos, n and output formats every design shares.
-    dsp : str
-        The :class:`~fxshade.hdl.dsp.Multiplier` target of every design's variable
-        multiplications, ``generic`` (inferred by synthesis) or ``ecp5`` (MULT18X18D with its
-        registers). For the lobe units it sets ``config.pipeline.multiplier``.
+        The lobe configuration whose cos, n and output formats every design shares, and whose
+        ``pipeline.multiplier`` maps every design's multiplications.
+    dsp : str, optional
+        Overrides ``config.pipeline.multiplier``.
 
     Raises
     ------
     ValueError
-        For an unknown name or target, or ``pow`` with a fractional n.
+        For an unknown name or mapping, or ``pow`` with a fractional n.
     """
     if config is None:
         config = DatapathConfig()
     if name not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {name!r}")
-    if dsp not in ("generic", "ecp5"):
-        raise ValueError(f"dsp must be 'generic' or 'ecp5', not {dsp!r}")
-    if name in ("lobe", "lyon8", "lyon32"):
-        from fxshade.hdl.export import verilog
-        if dsp != "generic":
-            config = lobe_with_multiplier(config, dsp)
-        lobe = {"lobe": config, "lyon8": lyon_config(config, 3),
-                "lyon32": lyon_config(config, 5)}[name]
-        top = {"lobe": "fxshade_lobe", "lyon8": "lyon_g8", "lyon32": "lyon_g32"}[name]
-        text, sidecar = verilog(lobe, top)
-        return Design(name, top, text, sidecar["latency_cycles"],
-                      f"lobe unit, g = {lobe.exponent} ({lobe.squarings} squarings)", lobe,
-                      lambda c, n, cfg=lobe: evaluate(c, n, cfg), lobe.out.fmt,
-                      lambda c, n, g=lobe.exponent: lyon(c, n, g))
+    if dsp is not None:
+        config = lobe_with_multiplier(config, dsp)
     if name == "multiplier":
-        text, latency, description = _lone_multiplier(dsp)
+        text, latency, description = _lone_multiplier(config.pipeline.multiplier)
         return Design(name, "lone_multiplier", text, latency, description)
-    from fxshade.hdl.baselines import PowUnit, SchlickUnit, verilog
-    if name == "schlick":
-        schlick_config = SchlickConfig.matching(config)
-        text, sidecar = verilog(SchlickUnit(schlick_config, target=dsp), "schlick")
-        return Design(name, "schlick", text, sidecar["latency_cycles"],
-                      f"Schlick c/(n - nc + c), {schlick_config.quotient_bits}-stage restoring "
-                      f"divider", schlick_config,
-                      lambda c, n: schlick_evaluate(c, n, schlick_config),
-                      schlick_config.out.fmt, schlick)
-    power = PowConfig.matching(config)
-    text, sidecar = verilog(PowUnit(power, target=dsp), "pow_exact")
-    return Design(name, "pow_exact", text, sidecar["latency_cycles"],
-                  f"exact c^n, square and multiply over {power.stages} bits, "
-                  f"{power.multipliers} multipliers", power,
-                  lambda c, n: pow_evaluate(c, n, power), power.out.fmt, blinn)
+    from fxshade.hdl.export import rtlil_text, verilog
+    unit = design_unit(name, config)
+    text, sidecar = verilog(unit)
+    return Design(name, unit.name, text, sidecar["latency_cycles"], unit.description, unit,
+                  rtlil_text(unit))

@@ -235,12 +235,12 @@ def _synth_command(family, device, top, json_name, dsp=True):
         ("" if dsp else " -nodsp")
 
 
-def netlist_cells(verilog_text, top, workdir, *, progress=_stderr_progress):
+def netlist_cells(verilog_text, top, workdir, *, progress=_stderr_progress, rtlil=False):
     """Per-module cell counts of a design after Yosys ``proc; opt``, hierarchy kept.
 
     This is the netlist on which the division checks look for ``$div``, ``$mod``,
     ``$divfloor``, ``$modfloor`` and ``$pow`` cells and for divider submodules. The Verilog
-    is read as it is; nothing is flattened.
+    is read as it is (RTLIL with ``rtlil``); nothing is flattened.
 
     Returns
     -------
@@ -249,11 +249,12 @@ def netlist_cells(verilog_text, top, workdir, *, progress=_stderr_progress):
     """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    (workdir / "netlist.v").write_text(verilog_text, encoding="utf-8")
+    source = "netlist.il" if rtlil else "netlist.v"
+    (workdir / source).write_text(verilog_text, encoding="utf-8")
     # Init values are dropped before `opt`: with the hierarchy kept, a register whose bits
     # are constant (a shifted operand) and its initialized wire otherwise make `opt` stop on
     # "conflicting init values"; they do not change which cells the netlist has.
-    _yosys("netlist.v", f"hierarchy -top {top}; proc; setattr -unset init; opt; "
+    _yosys(source, f"hierarchy -top {top}; proc; setattr -unset init; opt; "
            f"tee -q -o netlist_stat.json stat -json", workdir, "netlist.log", progress)
     data = json.loads((workdir / "netlist_stat.json").read_text(encoding="utf-8"))
     return {name.lstrip("\\"): dict(info.get("num_cells_by_type", {}))

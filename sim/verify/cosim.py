@@ -30,14 +30,16 @@ from pathlib import Path
 
 import numpy as np
 
-from fxshade.model import DatapathConfig, evaluate
+from fxshade.hdl.export import as_unit
+from fxshade.hdl.units import unit_from_sidecar
+from fxshade.model import DatapathConfig
 from fxshade.model.datapath import default_threads
 from fxshade.sim.tools.cache import cache_root, publish
 from fxshade.sim.tools.verilator import (VerilatorError, compiler_version, run_logged,
                                          verilator_environ, verilator_root, verilator_version)
 
 __all__ = ["Build", "Mismatch", "CosimReport", "build_key", "build",
-           "check_simulatable", "build_config", "n_code_spread", "random_vectors",
+           "check_simulatable", "build_unit", "build_config", "n_code_spread", "random_vectors",
            "cosim_exhaustive", "cosim_vectors", "cosim_random", "simulate"]
 
 
@@ -94,9 +96,14 @@ class Build:
     seconds: float
 
     @property
+    def unit(self):
+        """The :class:`~fxshade.hdl.unit.Unit` the sidecar describes."""
+        return unit_from_sidecar(self.sidecar)
+
+    @property
     def config(self):
-        """The :class:`DatapathConfig` of the sidecar."""
-        return DatapathConfig.from_dict(self.sidecar["config"])
+        """The configuration of the sidecar's unit."""
+        return self.unit.config
 
     @property
     def has_n_port(self):
@@ -131,14 +138,18 @@ def _check_sidecar(sidecar):
         if role in ports and not 1 <= ports[role]["width"] <= 64:
             raise ValueError(f"sidecar port {role!r} must be 1 to 64 bits wide for the harness, "
                              f"not {ports[role]['width']}")
-    config = DatapathConfig.from_dict(sidecar["config"])
-    if ports["in_cos"]["width"] != config.cos.word_bits:
+    unit = unit_from_sidecar(sidecar)
+    formats = unit.input_formats
+    if set(formats) - {"cos", "n"} or "cos" not in formats or set(unit.output_formats) != {"y"}:
+        raise ValueError(f"the harness drives units with the inputs cos (and n) and the output "
+                         f"y, not the {unit.kind} unit's {', '.join(formats)}")
+    if ports["in_cos"]["width"] != formats["cos"].word_bits:
         raise ValueError(f"sidecar port in_cos is {ports['in_cos']['width']} bits wide; the "
-                         f"configuration's cos format has {config.cos.word_bits}")
-    if ("in_n" in ports) != (config.n_const is None):
-        raise ValueError("sidecar port in_n must be present exactly when the configuration "
-                         "has no n_const")
-    return config
+                         f"configuration's cos format has {formats['cos'].word_bits}")
+    if ("in_n" in ports) != ("n" in formats):
+        raise ValueError("sidecar port in_n must be present exactly when the unit has an n "
+                         "input (no n_const)")
+    return unit
 
 
 def _macros(sidecar):
@@ -256,30 +267,38 @@ def build(verilog_text, sidecar, *, cache_dir=None):
     return Build(executable, sidecar, key, False, time.perf_counter() - start)
 
 
-def check_simulatable(config):
-    """Raise ValueError if the Verilog of ``config`` instantiates vendor primitives
-    (``pipeline.multiplier`` other than ``"generic"``) that have no simulation model here."""
-    if getattr(config.pipeline, "multiplier", "generic") != "generic":
-        raise ValueError(f"pipeline.multiplier = {config.pipeline.multiplier!r} instantiates "
-                         f"vendor DSP primitives that have no simulation model here; "
-                         f"co-simulate with pipeline.multiplier = 'generic'")
+def check_simulatable(unit):
+    """Raise ValueError if the Verilog of ``unit`` (a Unit or a DatapathConfig) instantiates
+    vendor primitives (a multiplier mapping other than ``"generic"``) that have no simulation
+    model here."""
+    unit = as_unit(unit)
+    if not unit.simulatable:
+        raise ValueError(f"the {unit.kind} unit's multiplier mapping instantiates vendor DSP "
+                         f"primitives that have no simulation model here; co-simulate with "
+                         f"--multiplier generic")
 
 
-def build_config(config=None, *, name="fxshade_lobe", cache_dir=None):
+def build_unit(unit=None, *, name=None, cache_dir=None):
     """:func:`build` for the Verilog that :func:`fxshade.hdl.export.verilog` emits for
-    ``config`` (default: ``DatapathConfig()``).
+    ``unit`` (a Unit or a DatapathConfig; default: the default lobe).
 
     Raises
     ------
     ValueError
-        If the configuration's multipliers are vendor primitives (``pipeline.multiplier``
-        other than ``"generic"``), which Verilator cannot simulate without their models.
+        If the unit's multipliers are vendor primitives, which Verilator cannot simulate
+        without their models.
     """
     from fxshade.hdl.export import verilog
-    config = config if config is not None else DatapathConfig()
-    check_simulatable(config)
-    text, sidecar = verilog(config, name=name)
+    unit = as_unit(unit)
+    check_simulatable(unit)
+    text, sidecar = verilog(unit, name=name)
     return build(text, sidecar, cache_dir=cache_dir)
+
+
+def build_config(config=None, *, name="fxshade_lobe", cache_dir=None):
+    """:func:`build_unit` of the lobe unit of ``config``."""
+    return build_unit(DatapathConfig() if config is None else config, name=name,
+                      cache_dir=cache_dir)
 
 
 # Running and comparing.
@@ -469,47 +488,55 @@ def _compare(report, got, expected, inputs_at, max_report):
     report.vectors += len(got)
 
 
-def _resolve(config, build_, model_config, cache_dir):
-    if config is None:
-        config = DatapathConfig()
-    elif not isinstance(config, DatapathConfig):
-        raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
+def _resolve(unit, build_, model_unit, cache_dir):
+    unit = as_unit(unit)
     if build_ is None:
-        build_ = build_config(config, cache_dir=cache_dir)
-    elif build_.config != config:
-        raise ValueError("build was made for another configuration than config")
-    if model_config is None:
-        model_config = config
-    elif not isinstance(model_config, DatapathConfig):
-        raise TypeError(f"model_config must be a DatapathConfig, "
-                        f"not {type(model_config).__name__}")
-    elif model_config.cos != config.cos or model_config.n != config.n \
-            or model_config.n_const != config.n_const:
-        raise ValueError("model_config must have the cos and n formats and the n_const of "
-                         "config, so that the same inputs apply to both")
-    return config, build_, model_config
+        build_ = build_unit(unit, cache_dir=cache_dir)
+    elif build_.unit.to_dict() != unit.to_dict():
+        raise ValueError("build was made for another unit or configuration than the one given")
+    if model_unit is None:
+        model_unit = unit
+    else:
+        model_unit = as_unit(model_unit)
+        if model_unit.input_formats != unit.input_formats or \
+                getattr(model_unit, "n_const", None) != getattr(unit, "n_const", None):
+            raise ValueError("model_config must have the input formats (and the n_const) of "
+                             "the simulated unit, so that the same inputs apply to both")
+    return unit, build_, model_unit
 
 
-def n_code_spread(config, count=16):
+def _expected(model_unit, cos, n, threads):
+    """The model's output codes for cos and n codes (n None without an n input)."""
+    inputs = {"cos": cos} if n is None else {"cos": cos, "n": n}
+    if model_unit.kind == "lobe":
+        from fxshade.model import evaluate
+        return evaluate(cos, n, model_unit.config, threads=threads)
+    return model_unit.evaluate(inputs)["y"]
+
+
+def n_code_spread(unit, count=16):
     """A spread of n codes for reduced exhaustive checks: 0, 1, 2, the largest two, and
     codes evenly spaced between; all n codes when there are at most ``count``."""
-    if config.n_const is not None:
-        return np.array([config.n_const], dtype=np.int64)
-    top = config.n.max_code
+    unit = as_unit(unit)
+    if getattr(unit, "n_const", None) is not None:
+        return np.array([unit.n_const], dtype=np.int64)
+    n_format = unit.input_formats["n"]
+    top = n_format.max_code
     if top + 1 <= count:
-        return config.n.codes()
+        return n_format.codes()
     spaced = np.linspace(0, top, max(count - 4, 2)).round().astype(np.int64)
     return np.unique(np.concatenate([spaced, [0, 1, 2, top - 1, top]]))
 
 
-def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, seed=0,
+def cosim_exhaustive(unit=None, *, n_codes=None, backpressure=0.0, gaps=0.0, seed=0,
                      build=None, model_config=None, cache_dir=None, max_report=10):
     """Compare every cos code of the configuration, times n codes, with the model.
 
     Parameters
     ----------
-    config : DatapathConfig, optional
-        The configuration whose Verilog is simulated; default ``DatapathConfig()``.
+    unit : Unit or DatapathConfig, optional
+        The unit whose Verilog is simulated (any unit with the inputs cos and n and the
+        output y; a configuration stands for its lobe); default: the default lobe.
     n_codes : array_like of int, optional
         The n codes; default every code of ``config.n``. Ignored when ``config.n_const`` is
         set (n is then not an input).
@@ -521,8 +548,8 @@ def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, s
         Seed of the stall pattern.
     build : Build, optional
         A build of ``config``; default: :func:`build_config` (cached).
-    model_config : DatapathConfig, optional
-        The configuration of the model the outputs are compared with; default ``config``.
+    model_config : Unit or DatapathConfig, optional
+        The model the outputs are compared with; default ``unit``.
         Another one (with the same input formats) shows that mismatches are detected.
     cache_dir : path-like, optional
         See :func:`cache_root`.
@@ -533,18 +560,21 @@ def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, s
     -------
     CosimReport
     """
-    config, build_, model_config = _resolve(config, build, model_config, cache_dir)
-    cos_lo, cos_count = config.cos.min_code, config.cos.max_code - config.cos.min_code + 1
-    if config.n_const is not None:
+    unit, build_, model_unit = _resolve(unit, build, model_config, cache_dir)
+    formats = unit.input_formats
+    cos_format = formats["cos"]
+    n_const_code = getattr(unit, "n_const", None)
+    cos_lo, cos_count = cos_format.min_code, cos_format.max_code - cos_format.min_code + 1
+    if n_const_code is not None:
         n = np.zeros(1, dtype=np.int64)
     else:
-        n = config.n.codes() if n_codes is None else np.asarray(n_codes)
+        n = formats["n"].codes() if n_codes is None else np.asarray(n_codes)
         if n.ndim != 1 or n.size == 0:
             raise ValueError(f"n_codes must be a non-empty one-dimensional array of codes, "
                              f"not of shape {n.shape}")
         from fxshade.model import check_codes
-        n = check_codes(n, config.n, "n_codes")
-    n_const = config.n_const is not None
+        n = check_codes(n, formats["n"], "n_codes")
+    n_const = n_const_code is not None
 
     def segments():
         """The chunks in input order, as (first n index, rows, cos offset, cos codes)."""
@@ -575,11 +605,12 @@ def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, s
                 expected = np.empty(rows * length, dtype=np.int64)
                 for row in range(rows):
                     n_row = None if n_const else n[first_row + row]
-                    expected[row * length:(row + 1) * length] = evaluate(
-                        cos, n_row, model_config, threads=threads)
+                    expected[row * length:(row + 1) * length] = _expected(
+                        model_unit, cos, None if n_row is None else np.full(length, n_row),
+                        threads)
 
                 def inputs_at(i, first_row=first_row, cos=cos, length=length):
-                    n_code = config.n_const if n_const else int(n[first_row + i // length])
+                    n_code = n_const_code if n_const else int(n[first_row + i // length])
                     return int(cos[i % length]), n_code
 
                 _compare(report, got[:len(expected)], expected, inputs_at, max_report)
@@ -588,20 +619,20 @@ def cosim_exhaustive(config=None, *, n_codes=None, backpressure=0.0, gaps=0.0, s
     return report
 
 
-def cosim_vectors(config, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, seed=0,
+def cosim_vectors(unit, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, seed=0,
                   build=None, model_config=None, cache_dir=None, max_report=10):
     """Compare the outputs for given input vectors with the model.
 
     ``cos_codes`` and ``n_codes`` are one-dimensional arrays of codes of equal length;
-    ``n_codes`` is omitted when ``config.n_const`` is set. The other parameters are those of
+    ``n_codes`` is omitted when the unit has no n input (``n_const``). The other parameters are those of
     :func:`cosim_exhaustive`.
 
     Returns
     -------
     CosimReport
     """
-    config, build_, model_config = _resolve(config, build, model_config, cache_dir)
-    cos, n = _check_vectors(config, cos_codes, n_codes)
+    unit, build_, model_unit = _resolve(unit, build, model_config, cache_dir)
+    cos, n = _check_vectors(unit, cos_codes, n_codes)
     report = CosimReport(expected_vectors=len(cos), build=build_)
     sizes = [min(CHUNK_VECTORS, len(cos) - i) for i in range(0, len(cos), CHUNK_VECTORS)]
     with tempfile.TemporaryDirectory(prefix="fxshade-cosim-") as tmp:
@@ -613,10 +644,10 @@ def cosim_vectors(config, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0
             for got in harness.chunks():
                 stop = first + len(got)
                 n_chunk = None if n is None else n[first:stop]
-                expected = evaluate(cos[first:stop], n_chunk, model_config, threads=threads)
+                expected = _expected(model_unit, cos[first:stop], n_chunk, threads)
 
                 def inputs_at(i, first=first):
-                    n_code = config.n_const if n is None else int(n[first + i])
+                    n_code = getattr(unit, "n_const", None) if n is None else int(n[first + i])
                     return int(cos[first + i]), n_code
 
                 _compare(report, got, expected, inputs_at, max_report)
@@ -626,18 +657,21 @@ def cosim_vectors(config, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0
     return report
 
 
-def _check_vectors(config, cos_codes, n_codes):
+def _check_vectors(unit, cos_codes, n_codes):
     from fxshade.model import check_codes
-    cos = check_codes(np.asarray(cos_codes).reshape(-1), config.cos, "cos_codes")
-    if config.n_const is not None:
+    unit = as_unit(unit)
+    formats = unit.input_formats
+    cos = check_codes(np.asarray(cos_codes).reshape(-1), formats["cos"], "cos_codes")
+    n_const = getattr(unit, "n_const", None)
+    if n_const is not None:
         if n_codes is not None:
-            n = check_codes(np.asarray(n_codes).reshape(-1), config.n, "n_codes")
-            if n.size and (n != config.n_const).any():
-                raise ValueError(f"n_codes must equal n_const = {config.n_const} or be omitted")
+            n = np.asarray(n_codes).reshape(-1)
+            if n.size and (n != n_const).any():
+                raise ValueError(f"n_codes must equal n_const = {n_const} or be omitted")
         return cos, None
     if n_codes is None:
         raise ValueError("n_codes is required unless the configuration fixes n_const")
-    n = check_codes(np.asarray(n_codes).reshape(-1), config.n, "n_codes")
+    n = check_codes(np.asarray(n_codes).reshape(-1), formats["n"], "n_codes")
     if n.shape != cos.shape:
         raise ValueError(f"cos_codes and n_codes must have the same length, not {cos.size} "
                          f"and {n.size}")
@@ -652,25 +686,31 @@ def _file_command(build_, cos, n, folder, out, backpressure, gaps, seed):
             *_options(build_, backpressure, gaps, seed)]
 
 
-def random_vectors(config, count, seed=0):
-    """``count`` uniformly random input vectors ``(cos_codes, n_codes)`` over the whole
-    input space (``n_codes`` is None when ``config.n_const`` is set)."""
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
-        raise ValueError(f"count must be an int >= 0, not {count!r}")
-    rng = np.random.default_rng(seed)
-    cos = rng.integers(config.cos.min_code, config.cos.max_code, count, dtype=np.int64,
-                       endpoint=True)
-    n = None if config.n_const is not None else rng.integers(
-        config.n.min_code, config.n.max_code, count, dtype=np.int64, endpoint=True)
-    return cos, n
+#: How :func:`random_vectors` draws: the unit's own biased vectors (most where its output is
+#: non-zero) or uniform over the whole input space.
+DISTRIBUTIONS = ("lit", "uniform")
 
 
-def cosim_random(config=None, count=1 << 20, *, seed=0, **kwargs):
+def random_vectors(unit, count, seed=0, *, distribution="lit"):
+    """``count`` random input vectors ``(cos_codes, n_codes)`` of ``unit`` (``n_codes`` is
+    None without an n input): its :meth:`~fxshade.hdl.unit.Unit.random_inputs` (most of them
+    where the output is non-zero) or, with ``distribution="uniform"``, uniform over the whole
+    input space."""
+    unit = as_unit(unit)
+    if distribution not in DISTRIBUTIONS:
+        raise ValueError(f"distribution must be one of {', '.join(DISTRIBUTIONS)}, "
+                         f"not {distribution!r}")
+    draw = unit.random_inputs if distribution == "lit" else unit.uniform_inputs
+    inputs = draw(count, seed)
+    return inputs["cos"], inputs.get("n")
+
+
+def cosim_random(unit=None, count=1 << 20, *, seed=0, distribution="lit", **kwargs):
     """:func:`cosim_vectors` for ``count`` random vectors (:func:`random_vectors` with
-    ``seed``); the stall pattern uses the same seed."""
-    config = DatapathConfig() if config is None else config
-    cos, n = random_vectors(config, count, seed)
-    return cosim_vectors(config, cos, n, seed=seed, **kwargs)
+    ``seed`` and ``distribution``); the stall pattern uses the same seed."""
+    unit = as_unit(unit)
+    cos, n = random_vectors(unit, count, seed, distribution=distribution)
+    return cosim_vectors(unit, cos, n, seed=seed, **kwargs)
 
 
 def simulate(build, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, seed=0):
@@ -683,8 +723,7 @@ def simulate(build, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, seed
     report : CosimReport
         Cycles, latency and protocol error of the run (``vectors`` is the outputs' count).
     """
-    config = build.config
-    cos, n = _check_vectors(config, cos_codes, n_codes)
+    cos, n = _check_vectors(build.unit, cos_codes, n_codes)
     report = CosimReport(expected_vectors=len(cos), build=build)
     with tempfile.TemporaryDirectory(prefix="fxshade-cosim-") as tmp:
         out = Path(tmp) / "y.bin"

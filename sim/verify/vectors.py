@@ -7,50 +7,27 @@ import tempfile
 import numpy as np
 
 from fxshade.model import evaluate
+from fxshade.model.inputs import exhaustive_cos_n_blocks, random_cos_n
 
 __all__ = ["random_inputs", "exhaustive_blocks", "exhaustive_inputs", "golden_blocks",
            "write_csv", "write_hex", "hex_lines", "atomic_files", "atomic_write"]
 
 
 def random_inputs(config, count, seed):
-    """``count`` random (cos, n) code pairs, reproducible from ``seed``.
-
-    An eighth of the cos codes are uniform over the whole format (most of them clamp), three
-    eighths uniform over [0, 1.0], and half fall where the lobe is lit (``(1 - c) n < g``), so
-    that the interesting region is well covered. n codes are uniform over the format, or
-    ``n_const``.
-    """
+    """``count`` random (cos, n) code pairs, reproducible from ``seed``: most of them where
+    the lobe is lit (:func:`fxshade.model.inputs.random_cos_n`)."""
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise ValueError(f"count must be an int >= 1, not {count!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an int >= 0, not {seed!r}")
-    rng = np.random.default_rng(seed)
-    if config.n_const is not None:
-        n = np.full(count, config.n_const, dtype=np.int64)
-    else:
-        n = rng.integers(0, config.n.max_code, size=count, endpoint=True)
-    one = config.cos.one
-    kind = rng.integers(0, 8, size=count)
-    anywhere = rng.integers(config.cos.min_code, config.cos.max_code, size=count, endpoint=True)
-    unit = rng.integers(0, one, size=count, endpoint=True)
-    # (1 - c) n < g  <=>  d < g / n: d uniform in [0, g 2**cos_frac / n].
-    n_value = np.maximum(config.n.to_float(n), config.n.lsb)
-    d_max = np.minimum(one, np.floor(config.exponent * one / n_value)).astype(np.int64)
-    lit = one - (rng.random(count) * (d_max + 1)).astype(np.int64).clip(0, one)
-    cos = np.where(kind == 0, anywhere, np.where(kind < 4, unit, lit))
-    return cos.astype(np.int64), n
+    return random_cos_n(config.cos, config.n, count, seed, exponent=config.exponent,
+                        n_const=config.n_const)
 
 
 def exhaustive_blocks(config, rows=1 << 20):
     """Every cos code times every n code (or ``n_const``), cos varying fastest, as ``(cos, n)``
     blocks of whole rows of about ``rows`` pairs, so that memory stays bounded."""
-    n_codes = (np.array([config.n_const]) if config.n_const is not None
-               else config.n.codes())
-    cos_codes = config.cos.codes()
-    per_block = max(1, rows // len(cos_codes))
-    for start in range(0, len(n_codes), per_block):
-        block = n_codes[start:start + per_block]
-        yield np.tile(cos_codes, len(block)), np.repeat(block, len(cos_codes))
+    return exhaustive_cos_n_blocks(config.cos, config.n, rows, n_const=config.n_const)
 
 
 def exhaustive_inputs(config):
