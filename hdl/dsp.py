@@ -29,7 +29,7 @@ from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from fxshade.model.sizing import DSP_WIDTHS
+from fxshade.model.targets import MULTIPLIER_MAPPINGS, target as _target
 
 from .fixed import _name_unused
 
@@ -37,15 +37,19 @@ __all__ = ["Multiplier", "multiplier_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_
            "ECP5_DSP_LATENCY"]
 
 
-MULTIPLIER_TARGETS = ("generic", "ecp5")
+#: The mappings :class:`Multiplier` builds (:data:`fxshade.model.targets.MULTIPLIER_MAPPINGS`).
+MULTIPLIER_TARGETS = MULTIPLIER_MAPPINGS
+
+_ECP5 = _target("ecp5")
 
 #: The unsigned operand width of one MULT18X18D (``SIGNEDA = SIGNEDB = 0``): the width the
-#: sizing search counts DSP blocks by.
-ECP5_LIMB_BITS = DSP_WIDTHS["ecp5"][0]
+#: sizing search counts DSP blocks by (:attr:`fxshade.model.targets.Target.dsp_widths`).
+ECP5_LIMB_BITS = _ECP5.dsp_widths[0]
 
 #: Register stages of one ECP5 limb product: the MULT18X18D's A/B input, pipeline and output
-#: registers, and the fabric register the product lands in.
-ECP5_DSP_LATENCY = 4
+#: registers (all of :attr:`~fxshade.model.targets.Target.dsp_registers`), and the fabric
+#: register the product lands in.
+ECP5_DSP_LATENCY = len(_ECP5.dsp_registers) + 1
 
 
 def _check_width(name, value):

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, fields, replace
 from fractions import Fraction
 
 from .fixed import FixedFormat, Rounding, MAX_CODE_BITS
+from .targets import MULTIPLIER_MAPPINGS
 
 __all__ = ["Stage", "NormKind", "Normalization", "Pipeline", "DatapathConfig", "INT64_BITS"]
 
@@ -190,8 +191,9 @@ class Pipeline:
         if self.registers not in ("single", "every"):
             raise ValueError(f"pipeline.registers must be 'single' or 'every', "
                              f"not {self.registers!r}")
-        if self.multiplier not in ("generic", "ecp5"):
-            raise ValueError(f"pipeline.multiplier must be 'generic' or 'ecp5', "
+        if self.multiplier not in MULTIPLIER_MAPPINGS:
+            allowed = ", ".join(map(repr, MULTIPLIER_MAPPINGS))
+            raise ValueError(f"pipeline.multiplier must be one of {allowed}, "
                              f"not {self.multiplier!r}")
         for name in ("mul_input_regs", "mul_output_regs"):
             value = getattr(self, name)

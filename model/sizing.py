@@ -33,16 +33,10 @@ from .datapath import evaluate
 from .error import check_measurable, error_bound
 from .reference import seed_exact
 from .fixed import FixedFormat, Rounding
+from .targets import TARGETS, target as _target
 
-__all__ = ["DSP_WIDTHS", "SizingGoal", "Candidate", "SizingResult", "candidates",
-           "analytic_bound", "multipliers", "cost", "design", "brute_force"]
-
-
-#: Unsigned operand widths of one DSP multiplier per target: ECP5 MULT18X18D multiplies
-#: 18x18 unsigned (``SIGNEDA = SIGNEDB = 0``, as :mod:`fxshade.hdl.dsp` maps it), iCE40
-#: SB_MAC16 16x16 unsigned; Xilinx DSP48E1 is signed 25x18, so unsigned operands get one bit
-#: less.
-DSP_WIDTHS = {"ecp5": (18, 18), "ice40": (16, 16), "xilinx": (24, 17)}
+__all__ = ["SizingGoal", "Candidate", "SizingResult", "candidates",
+           "analytic_bound", "multipliers", "dsp_blocks", "cost", "design", "brute_force"]
 
 
 @dataclass(frozen=True)
@@ -61,7 +55,8 @@ class SizingGoal:
     n_bits, n_frac, cos_frac, squarings, normalization
         The fixed part of the datapath (``cos_frac`` defaults to ``out_frac``).
     target : str or None
-        ``ecp5``, ``ice40`` or ``xilinx``: count DSP blocks first (see :data:`DSP_WIDTHS`).
+        ``ecp5``, ``ice40`` or ``xilinx``: count DSP blocks first, by the unsigned operand
+        widths of the target's DSP block (:attr:`fxshade.model.targets.Target.dsp_widths`).
     max_guard : int
         Squarings keep at most ``out_frac + max_guard`` fraction bits.
     """
@@ -89,8 +84,8 @@ class SizingGoal:
         object.__setattr__(self, "roundings", tuple(sorted(set(roundings))))
         if self.cos_frac is None:
             object.__setattr__(self, "cos_frac", self.out_frac)
-        if self.target is not None and self.target not in DSP_WIDTHS:
-            raise ValueError(f"target must be one of {', '.join(DSP_WIDTHS)} or None, "
+        if self.target is not None and self.target not in TARGETS:
+            raise ValueError(f"target must be one of {', '.join(TARGETS)} or None, "
                              f"not {self.target!r}")
         if isinstance(self.max_guard, bool) or not isinstance(self.max_guard, int) \
                 or not 0 <= self.max_guard <= 24:
@@ -172,8 +167,14 @@ def multipliers(config):
     return widths
 
 
-def _dsp_blocks(a, b, target):
-    da, db = DSP_WIDTHS[target]
+def dsp_blocks(a_width, b_width, target):
+    """DSP blocks of ``target`` that an unsigned ``a_width`` x ``b_width`` product takes.
+
+    The operands are cut into limbs of the block's widths
+    (:attr:`fxshade.model.targets.Target.dsp_widths`), in whichever orientation needs fewer.
+    """
+    da, db = _target(target).dsp_widths
+    a, b = a_width, b_width
     return min(math.ceil(a / da) * math.ceil(b / db), math.ceil(a / db) * math.ceil(b / da))
 
 
@@ -190,7 +191,7 @@ def cost(config, target=None):
                  for s in (config.t,) + config.squares + (config.out,))
     if target is None:
         return (bits, stage_bits, adders)
-    return (sum(_dsp_blocks(a, b, target) for a, b in widths), bits, stage_bits, adders)
+    return (sum(dsp_blocks(a, b, target) for a, b in widths), bits, stage_bits, adders)
 
 
 def candidates(goal):

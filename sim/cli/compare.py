@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from fxshade.model import blinn
+from fxshade.model.targets import MULTIPLIER_MAPPINGS, TARGETS
 
 from fxshade.sim.cli.options import add_config_arguments, config_from_args
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
@@ -52,7 +53,7 @@ def add_arguments(parser):
     add_config_arguments(parser)
     parser.add_argument("-o", "--output", metavar="DIR", required=True,
                         help="folder for compare.{csv,json,md,png} and the tools' work folders")
-    parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"], default="ecp5",
+    parser.add_argument("--target", choices=tuple(TARGETS), default="ecp5",
                         help="FPGA family (default ecp5)")
     parser.add_argument("--device", help="device (default: the target's, LFE5U-25F on ecp5)")
     parser.add_argument("--package", help="nextpnr package")
@@ -60,7 +61,7 @@ def add_arguments(parser):
     parser.add_argument("--fallback-device", default="85k", metavar="DEV",
                         help="ecp5: place designs with more DSP blocks than the device has on "
                              "this one instead (default 85k; 'none' to skip them)")
-    parser.add_argument("--multiplier", "--dsp", dest="dsp", choices=["generic", "ecp5"],
+    parser.add_argument("--multiplier", "--dsp", dest="dsp", choices=MULTIPLIER_MAPPINGS,
                         default="generic",
                         help="multiplier mapping of every design (default generic: inferred "
                              "by Yosys; ecp5: MULT18X18D with its registers); the lone "

@@ -5,6 +5,7 @@ import os
 
 from fxshade.model import DatapathConfig, NormKind
 from fxshade.model.sizing import SizingGoal, design
+from fxshade.model.targets import TARGETS
 from fxshade.sim.parallel import map_points
 
 HELP = ("search the internal widths and rounding for the cheapest configuration within an "
@@ -30,7 +31,7 @@ def add_arguments(parser):
     parser.add_argument("--squarings", type=int, metavar="K", help="squarings (default 4)")
     parser.add_argument("--norm", choices=[k.value for k in NormKind if k is not NormKind.CUSTOM],
                         help="normalization (n + A)/B (default none)")
-    parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"],
+    parser.add_argument("--target", choices=tuple(TARGETS),
                         help="count DSP blocks first (18x18, 16x16 or 25x18 multipliers)")
     parser.add_argument("--synth", type=int, default=0, metavar="K",
                         help="with --target: synthesize the K cheapest proven candidates with "

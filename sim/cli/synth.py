@@ -6,19 +6,20 @@ import tempfile
 
 from fxshade.sim.cli.options import add_config_arguments, config_from_args
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
-from fxshade.sim.synthesis.synth import TARGETS, WASM_NOTE, default_device, synthesize
+from fxshade.model.targets import MULTIPLIER_MAPPINGS, TARGETS
+from fxshade.sim.synthesis.synth import WASM_NOTE, default_device, synthesize
 
 HELP = "synthesize the lobe unit or a baseline with Yosys and nextpnr (YoWASP), out of context"
 
 
 def add_arguments(parser):
     add_config_arguments(parser)
-    parser.add_argument("--target", choices=TARGETS, default="ecp5",
+    parser.add_argument("--target", choices=tuple(TARGETS), default="ecp5",
                         help="FPGA family (default ecp5)")
     parser.add_argument("--design", choices=DESIGNS, default="lobe",
                         help="the lobe unit (default), Lyon g = 8 or 32, Schlick, exact pow, or "
                              "a lone 18x18 multiplier; all at the configuration's formats")
-    parser.add_argument("--multiplier", "--dsp", dest="dsp", choices=["generic", "ecp5"],
+    parser.add_argument("--multiplier", "--dsp", dest="dsp", choices=MULTIPLIER_MAPPINGS,
                         default="generic",
                         help="multiplier mapping: inferred by Yosys (generic, default) or "
                              "MULT18X18D with its internal registers (ecp5)")

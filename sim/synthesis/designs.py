@@ -10,6 +10,7 @@ from dataclasses import dataclass, fields, replace
 
 from fxshade.model import DatapathConfig, FixedFormat, Stage, blinn, evaluate, lyon, schlick
 from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schlick_evaluate
+from fxshade.model.targets import LONE_MULTIPLIER_BITS, MULTIPLIER_MAPPINGS
 
 __all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "lobe_with_multiplier",
            "LONE_MULTIPLIER_BITS"]
@@ -17,10 +18,6 @@ __all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "lobe_with_multip
 
 #: Names of the designs, in the order of reports.
 DESIGNS = ("lobe", "lyon8", "lyon32", "schlick", "pow", "multiplier")
-
-#: Operand width of the lone multiplier: one MULT18X18D.
-LONE_MULTIPLIER_BITS = 18
-
 
 @dataclass
 class Design:
@@ -131,8 +128,9 @@ def build_design(name, config=None, *, dsp="generic"):
         config = DatapathConfig()
     if name not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {name!r}")
-    if dsp not in ("generic", "ecp5"):
-        raise ValueError(f"dsp must be 'generic' or 'ecp5', not {dsp!r}")
+    if dsp not in MULTIPLIER_MAPPINGS:
+        raise ValueError(f"dsp must be one of {', '.join(map(repr, MULTIPLIER_MAPPINGS))}, "
+                         f"not {dsp!r}")
     if name in ("lobe", "lyon8", "lyon32"):
         from fxshade.hdl.export import verilog
         if dsp != "generic":

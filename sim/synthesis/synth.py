@@ -23,22 +23,12 @@ import sys
 from dataclasses import dataclass, field, asdict
 from pathlib import Path
 
+from fxshade.model.targets import TARGETS, target as _target
 from fxshade.sim.tools.yowasp import WASM_NOTE, SynthError, run as _run, yosys as _yosys
 
-__all__ = ["TARGETS", "Device", "default_device", "SynthResult", "count_resources",
+__all__ = ["Device", "default_device", "SynthResult", "count_resources",
            "synthesize", "netlist_cells", "parse_yosys_stat", "parse_nextpnr_report",
            "ice40_pin_wrapper", "SynthError", "WASM_NOTE"]
-
-
-TARGETS = ("ecp5", "ice40", "xilinx")
-
-#: DSP blocks per device, to refuse place and route of a design that cannot fit.
-DSP_CAPACITY = {("ecp5", "12k"): 28, ("ecp5", "25k"): 28, ("ecp5", "45k"): 72,
-                ("ecp5", "85k"): 156, ("ice40", "up5k"): 8, ("ice40", "u4k"): 8}
-
-_ECP5_DEVICES = ("12k", "25k", "45k", "85k")
-_ICE40_DEVICES = ("hx1k", "hx8k", "lp8k", "up5k", "u4k", "u1k")
-_XILINX_FAMILIES = ("xc7", "xcu", "xcup", "xc6s")
 
 
 @dataclass(frozen=True)
@@ -64,22 +54,26 @@ class Device:
     speed: str = None
 
     def __post_init__(self):
-        if self.family not in TARGETS:
-            raise ValueError(f"target must be one of {', '.join(TARGETS)}, not {self.family!r}")
-        allowed = {"ecp5": _ECP5_DEVICES, "ice40": _ICE40_DEVICES,
-                   "xilinx": _XILINX_FAMILIES}[self.family]
-        if self.device not in allowed:
-            raise ValueError(f"device for {self.family} must be one of {', '.join(allowed)}, "
-                             f"not {self.device!r}")
-        if self.family == "ecp5" and self.speed not in ("6", "7", "8"):
-            raise ValueError(f"speed for ecp5 must be 6, 7 or 8, not {self.speed!r}")
-        if self.family == "xilinx" and (self.package or self.speed):
-            raise ValueError("package and speed apply to ecp5 and ice40 only (xilinx runs "
-                             "synthesis without place and route)")
+        target = _target(self.family)
+        if self.device not in target.devices:
+            raise ValueError(f"device for {self.family} must be one of "
+                             f"{', '.join(target.devices)}, not {self.device!r}")
+        if target.speeds and self.speed not in target.speeds:
+            raise ValueError(f"speed for {self.family} must be one of {', '.join(target.speeds)}"
+                             f", not {self.speed!r}")
+        if not target.place_and_route and (self.package or self.speed):
+            raise ValueError(f"package and speed apply to ecp5 and ice40 only ({self.family} "
+                             f"runs synthesis without place and route)")
+
+    @property
+    def target(self):
+        """The :class:`~fxshade.model.targets.Target` of the family."""
+        return _target(self.family)
 
     @property
     def dsp_capacity(self):
-        return DSP_CAPACITY.get((self.family, self.device))
+        """DSP blocks of the device, or None if unknown."""
+        return self.target.dsp_capacity(self.device)
 
     def describe(self):
         if self.family == "ecp5":
@@ -94,43 +88,24 @@ def default_device(family, device=None, package=None, speed=None):
 
     ECP5: LFE5U-25F, CABGA256, speed 6 (the 85F defaults to CABGA381). iCE40: UP5K in sg48
     (the only packaged iCE40 with DSPs here; it places through :func:`ice40_pin_wrapper`).
-    Xilinx: 7-series.
+    Xilinx: 7-series. The defaults are those of :data:`fxshade.model.targets.TARGETS`.
     """
-    if family == "ecp5":
-        device = device or "25k"
-        package = package or ("CABGA381" if device == "85k" else "CABGA256")
-        return Device("ecp5", device, package, str(speed or 6))
-    if family == "ice40":
-        device = device or "up5k"
-        package = package or {"up5k": "sg48", "u4k": "sg48", "u1k": "swg16tr",
-                              "hx1k": "tq144", "hx8k": "ct256", "lp8k": "cm81"}[device] \
-            if device in _ICE40_DEVICES else package
-        if speed is not None:
-            raise ValueError("speed applies to ecp5 only")
-        return Device("ice40", device, package)
-    if family == "xilinx":
+    target = _target(family)
+    device = device or target.default_device
+    if not target.place_and_route:
         if package is not None or speed is not None:
-            raise ValueError("package and speed apply to ecp5 and ice40 only")
-        return Device("xilinx", device or "xc7")
-    raise ValueError(f"target must be one of {', '.join(TARGETS)}, not {family!r}")
+            raise ValueError(f"package and speed apply to ecp5 and ice40 only ({family} runs "
+                             f"synthesis without place and route)")
+        return Device(family, device)
+    if speed is not None and not target.speeds:
+        with_speeds = [t.name for t in TARGETS.values() if t.speeds]
+        raise ValueError(f"speed applies to {' and '.join(with_speeds)} only")
+    package = package or target.default_package(device)
+    speed = str(speed or target.default_speed) if target.speeds else None
+    return Device(family, device, package, speed)
 
 
 # Resource accounting.
-
-_FF_PREFIXES = {"ecp5": ("TRELLIS_FF",), "ice40": ("SB_DFF",),
-                "xilinx": ("FDRE", "FDSE", "FDCE", "FDPE", "FDRE_1", "LDCE", "LDPE")}
-_DSP_CELLS = {"ecp5": ("MULT18X18D",), "ice40": ("SB_MAC16",),
-              "xilinx": ("DSP48E1", "DSP48E2", "DSP48A1")}
-_CARRY_CELLS = {"ecp5": ("CCU2C",), "ice40": ("SB_CARRY",), "xilinx": ("CARRY4", "CARRY8")}
-
-
-def _is_lut(family, cell):
-    if family == "ecp5":
-        return cell in ("LUT4", "TRELLIS_DPR16X4")
-    if family == "ice40":
-        return cell == "SB_LUT4"
-    return (cell.startswith("LUT") and cell[3:].isdigit()) or cell.startswith(("SRL", "RAM"))
-
 
 def count_resources(family, cells):
     """Sum cell counts into the categories of a report.
@@ -153,20 +128,16 @@ def count_resources(family, cells):
     """
     if family not in TARGETS:
         raise ValueError(f"family must be one of {', '.join(TARGETS)}, not {family!r}")
+    target = TARGETS[family]
     counts = {"luts": 0, "carry": 0, "ffs": 0, "dsps": 0}
     other = {}
     for cell, number in sorted(cells.items()):
-        if _is_lut(family, cell):
-            counts["luts"] += number
-        elif cell in _CARRY_CELLS[family]:
-            counts["carry"] += number
-        elif cell.startswith(_FF_PREFIXES[family]):
-            counts["ffs"] += number
-        elif cell in _DSP_CELLS[family]:
-            counts["dsps"] += number
-        else:
+        kind = target.cell_class(cell)
+        if kind is None:
             other[cell] = number
-    counts["logic"] = counts["luts"] + (2 * counts["carry"] if family == "ecp5" else 0)
+        else:
+            counts[kind] += number
+    counts["logic"] = counts["luts"] + target.carry_lut_sites * counts["carry"]
     counts["other"] = other
     return counts
 
@@ -403,8 +374,8 @@ def synthesize(verilog_text, top, device, workdir, *, latency_cycles=None, freq_
                          dsps=counts["dsps"], logic=counts["logic"], cells=cells,
                          other=counts["other"], latency_cycles=latency_cycles,
                          workdir=str(workdir))
-    if family == "xilinx":
-        result.notes.append("xilinx: synth_xilinx cell counts only, no place and route")
+    if not device.target.place_and_route:
+        result.notes.append(f"{family}: synth_{family} cell counts only, no place and route")
         return result
     if not place_and_route:
         result.notes.append("place and route not requested")
@@ -414,7 +385,7 @@ def synthesize(verilog_text, top, device, workdir, *, latency_cycles=None, freq_
         result.notes.append(f"not placed: {counts['dsps']} DSP blocks exceed the "
                             f"{capacity} of {device.describe()}")
         return result
-    freq = freq_mhz or (400.0 if family == "ecp5" else 100.0)
+    freq = freq_mhz or device.target.freq_mhz
     result.freq_target_mhz = float(freq)
     common = ["--report", "report.json", "--freq", str(freq), "--timing-allow-fail",
               "--seed", str(seed), "-l", "nextpnr.log", "-q"]
