@@ -14,31 +14,7 @@ from .constmul import constant_multiply
 from .dsp import Multiplier, multiplier_latency
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
 
-__all__ = ["LobeUnit", "multiplications", "variable_multiplications", "latency"]
-
-
-def multiplications(config):
-    """How many multiplications the datapath of ``config`` has (constant ones included)."""
-    return 1 + config.squarings + 2 * int(config.normalization.enabled)
-
-
-def variable_multiplications(config):
-    """``{name: (a_width, b_width)}`` of the multiplications of two variables.
-
-    ``d * n`` and ``y * (n + A)`` multiply variables only with a run-time n; the squarings
-    always do. These are the ones :class:`~fxshade.model.config.Pipeline`'s ``multiplier``
-    maps onto DSP blocks.
-    """
-    operands = {}
-    if config.n_const is None:
-        operands["mul_n"] = (config.d_format.word_bits, config.n.word_bits)
-    for index in range(config.squarings):
-        width = config.square_input_format(index).word_bits
-        operands[f"mul_square{index}"] = (width, width)
-    if config.normalization.enabled and config.n_const is None:
-        operands["mul_factor"] = (config.squares[-1].fmt.word_bits,
-                                  config.factor_format.word_bits)
-    return operands
+__all__ = ["LobeUnit", "latency"]
 
 
 def latency(config):
@@ -51,15 +27,17 @@ def latency(config):
     between the two halves of the subtraction of ``t`` and one before the output rounding
     (and, with ``"ecp5"``, the column each DSP multiplier with an adder tree adds to split its
     last adder: :func:`~fxshade.hdl.dsp.multiplier_latency` with ``split_adders``).
+    The multiplications are those of ``config.multiplications()``.
     """
     pipeline = config.pipeline
-    count = multiplications(config)
+    inventory = config.multiplications()
+    count = len(inventory)
     columns = 1 + count if pipeline.registers == "every" else 1
     columns += (pipeline.mul_input_regs + pipeline.mul_output_regs) * count
     if pipeline.multiplier != "generic":
-        columns += sum(multiplier_latency(a_width, b_width, pipeline.multiplier,
+        columns += sum(multiplier_latency(mul.a_width, mul.b_width, pipeline.multiplier,
                                           split_adders=pipeline.split_adders)
-                       for a_width, b_width in variable_multiplications(config).values())
+                       for mul in inventory if mul.variable)
     return columns + 2 * int(pipeline.split_adders)
 
 
@@ -138,8 +116,9 @@ class LobeUnit(wiring.Component):
 
     @property
     def multiplications(self):
-        """How many multiplications the datapath has (constant ones included)."""
-        return multiplications(self._config)
+        """How many multiplications the datapath has (constant ones included): those of
+        ``config.multiplications()``."""
+        return len(self._config.multiplications())
 
     @property
     def latency(self):
@@ -185,18 +164,27 @@ class LobeUnit(wiring.Component):
             columns += 1
             return registered
 
-        variable = variable_multiplications(config)
+        # The multiplications, in datapath order, as the configuration lists them: each one is
+        # built as its record says (two variables, or a variable by the record's constant).
+        inventory = list(config.multiplications())
 
         def multiply(values, name, product, key):
             # `product(values, times)` -> the live values after the multiplication `name`,
-            # whose result is `key`; `times(a, b)` multiplies two variables.
+            # whose result is `key`; `times(a, b)` multiplies two variables, `times(a)` a
+            # variable by the constant of the record.
+            spec = inventory.pop(0)
+            assert spec.name == name, (spec.name, name)
             for index in range(pipeline.mul_input_regs):
                 values = register(values, f"{name}_in{index}")
             dsp_latency = 0
 
-            def times(a, b):
+            def times(a, b=None):
                 nonlocal dsp_latency
-                assert (len(a), len(b)) == variable[name], (name, len(a), len(b))
+                assert len(a) == spec.a_width, (name, len(a), spec)
+                if not spec.variable:
+                    assert b is None, name
+                    return constant_multiply(a, spec.constant)
+                assert len(b) == spec.b_width, (name, len(b), spec)
                 if pipeline.multiplier == "generic":
                     return a * b
                 multiplier = Multiplier(len(a), len(b), target=pipeline.multiplier,
@@ -229,10 +217,7 @@ class LobeUnit(wiring.Component):
         # m = d * n, exact.
         def multiply_n(values, times):
             d = values.pop("d")
-            if n_const is None:
-                product = times(d, values["n"])
-            else:
-                product = constant_multiply(d, n_const)
+            product = times(d, values["n"]) if n_const is None else times(d)
             values["m"] = narrow(product, config.m_format.word_bits)
             return values
         live = multiply(live, "mul_n", multiply_n, "m")
@@ -281,17 +266,15 @@ class LobeUnit(wiring.Component):
 
             def multiply_factor(values, times):
                 y = values.pop("s")
-                if n_const is None:
-                    values["y_factor"] = times(y, values.pop("factor"))
-                else:
-                    values["y_factor"] = constant_multiply(y, n_const + config.a_code)
+                values["y_factor"] = times(y, values.pop("factor")) if n_const is None \
+                    else times(y)
                 return values
             live = multiply(live, "mul_factor", multiply_factor, "y_factor")
             if every:
                 live = register(live, "factor")
 
             def multiply_recip(values, times):
-                y_recip = constant_multiply(values.pop("y_factor"), norm.recip_code)
+                y_recip = times(values.pop("y_factor"))
                 values["s"] = narrow(y_recip, config.y_full_format.word_bits)
                 return values
             live = multiply(live, "mul_recip", multiply_recip, "s")
@@ -302,6 +285,7 @@ class LobeUnit(wiring.Component):
             live = register(live, "y_full")
         y = requantize(m, live.pop("s"), frac, config.out.fmt, config.out.rounding, name="y")
         assert not live, f"values left over in the datapath: {sorted(live)}"
+        assert not inventory, f"multiplications not built: {inventory}"
         live = register({"y": y}, "out")
         assert columns == self.latency, (columns, self.latency)
 

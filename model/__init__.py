@@ -2,7 +2,7 @@
 float references, operation counts and error measurement. No HDL here."""
 
 from .fixed import FixedFormat, Rounding, requantize, check_codes
-from .config import DatapathConfig, Stage, Normalization, NormKind, Pipeline
+from .config import DatapathConfig, Stage, Normalization, NormKind, Pipeline, Multiplication
 from .datapath import evaluate
 from .reference import (blinn, phong, schlick, lyon, seed, seed_exact, seed_norm, blinn_norm,
                         blinn_exact_norm)
@@ -11,7 +11,7 @@ from .error import ErrorBound, error_ulp, error_bound, lit_inputs
 
 __all__ = [
     "FixedFormat", "Rounding", "requantize", "check_codes",
-    "DatapathConfig", "Stage", "Normalization", "NormKind", "Pipeline",
+    "DatapathConfig", "Stage", "Normalization", "NormKind", "Pipeline", "Multiplication",
     "evaluate",
     "blinn", "phong", "schlick", "lyon", "seed", "seed_exact", "seed_norm", "blinn_norm",
     "blinn_exact_norm",

@@ -13,7 +13,8 @@ from fractions import Fraction
 from .fixed import FixedFormat, Rounding, MAX_CODE_BITS
 from .targets import MULTIPLIER_MAPPINGS
 
-__all__ = ["Stage", "NormKind", "Normalization", "Pipeline", "DatapathConfig", "INT64_BITS"]
+__all__ = ["Stage", "NormKind", "Normalization", "Pipeline", "Multiplication", "DatapathConfig",
+           "INT64_BITS"]
 
 
 #: Intermediates up to this many bits (sign excluded, rounding increment included) are
@@ -176,10 +177,11 @@ class Pipeline:
         splits the tree's last adder into two registered halves: one cycle more for each.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
-    and ``* 1/B``; those by constants (``n_const``, ``1/B``) are shifts and adds but count
-    alike. With ``M`` multipliers the latency is ``(1 + M if "every" else 1)
-    + (mul_input_regs + mul_output_regs) * M + 2 split_adders`` cycles, plus the DSP latency of
-    each multiplication of two variables with ``"ecp5"`` (:func:`fxshade.hdl.lobe.latency`).
+    and ``* 1/B`` (:meth:`DatapathConfig.multiplications`); those by constants (``n_const``,
+    ``1/B``) are shifts and adds but count alike here. With ``M`` multipliers the latency is
+    ``(1 + M if "every" else 1) + (mul_input_regs + mul_output_regs) * M + 2 split_adders``
+    cycles, plus the DSP latency of each multiplication of two variables with ``"ecp5"``
+    (:func:`fxshade.hdl.lobe.latency`).
     """
     registers: str = "every"
     mul_input_regs: int = 0
@@ -211,6 +213,40 @@ class Pipeline:
             raise ValueError(f"pipeline must be an object with keys among "
                              f"{', '.join(f.name for f in fields(cls))}, not {data!r}")
         return cls(**data)
+
+
+@dataclass(frozen=True)
+class Multiplication:
+    """One multiplication of the datapath, as :meth:`DatapathConfig.multiplications` lists them.
+
+    Parameters
+    ----------
+    name : str
+        ``mul_n``, ``mul_square0`` to ``mul_square{k-1}``, ``mul_factor`` or ``mul_recip``: the
+        name the RTL gives it.
+    a_width : int
+        Bits of the variable operand.
+    b_width : int
+        Bits of the other operand: a variable's width, or the bit length of the constant.
+        Either way the exact product has ``a_width + b_width`` bits.
+    constant : int or None
+        None for a product of two variables (a multiplier, a DSP block on an FPGA); otherwise
+        the constant code, which the RTL multiplies by with shifts and adds.
+    """
+    name: str
+    a_width: int
+    b_width: int
+    constant: int = None
+
+    @property
+    def variable(self):
+        """Whether both operands are variables."""
+        return self.constant is None
+
+    @property
+    def product_width(self):
+        """Bits of the exact product."""
+        return self.a_width + self.b_width
 
 
 def _unsigned_holding(max_code, frac_bits):
@@ -421,6 +457,33 @@ class DatapathConfig:
         if self.out.rounding is Rounding.NEAREST:
             top += 1 << (shift - 1)
         return top >> shift
+
+    def multiplications(self):
+        """Every multiplication of the datapath, in order, as :class:`Multiplication` records.
+
+        ``mul_n`` (``d * n``, by the constant ``n_const`` if set), ``mul_square{i}`` for each
+        squaring and, with normalization, ``mul_factor`` (``s_k * (n + A)``, by the constant
+        ``n_const + A`` if ``n_const`` is set) and ``mul_recip`` (by the constant ``1/B``, whose
+        operand is ``mul_factor``'s exact product). This is the one inventory the RTL builds
+        from and the sizing search prices.
+        """
+        d = self.d_format.word_bits
+        result = [Multiplication("mul_n", d, self.n.word_bits) if self.n_const is None
+                  else Multiplication("mul_n", d, self.n_const.bit_length(), self.n_const)]
+        for i in range(self.squarings):
+            width = self.square_input_format(i).word_bits
+            result.append(Multiplication(f"mul_square{i}", width, width))
+        if self.normalization.enabled:
+            last = self.squares[-1].fmt.word_bits
+            if self.n_const is None:
+                factor = Multiplication("mul_factor", last, self.factor_format.word_bits)
+            else:
+                code = self.n_const + self.a_code
+                factor = Multiplication("mul_factor", last, code.bit_length(), code)
+            recip = self.normalization.recip_code
+            result += [factor, Multiplication("mul_recip", factor.product_width,
+                                              recip.bit_length(), recip)]
+        return tuple(result)
 
     def intermediate_formats(self):
         """Every exact intermediate, in datapath order, as ``{name: FixedFormat}``."""

@@ -157,14 +157,13 @@ def analytic_bound(config):
 
 
 def multipliers(config):
-    """The operand widths ``(a, b)`` of every multiplier with two run-time operands."""
-    widths = [(config.d_format.word_bits, config.n.word_bits)] if config.n_const is None else []
-    for i in range(config.squarings):
-        width = config.square_input_format(i).word_bits
-        widths.append((width, width))
-    if config.normalization.enabled:
-        widths.append((config.squares[-1].fmt.word_bits, config.factor_format.word_bits))
-    return widths
+    """The operand widths ``(a, b)`` of every multiplication of two variables, in order.
+
+    These are the variable ones of ``config.multiplications()``: the multiplications by a
+    constant (``n_const``, ``n_const + A``, ``1/B``) are shifts and adds and take no
+    multiplier.
+    """
+    return [(mul.a_width, mul.b_width) for mul in config.multiplications() if mul.variable]
 
 
 def dsp_blocks(a_width, b_width, target):
@@ -182,7 +181,9 @@ def cost(config, target=None):
     """The cost of a configuration, as a tuple compared lexicographically.
 
     Without a target: multiplier input bits, then bits of every re-quantized stage, then
-    the number of round-to-nearest adders. With a target, DSP blocks come first.
+    the number of round-to-nearest adders. With a target, DSP blocks come first
+    (:func:`dsp_blocks` of each of :func:`multipliers`). Multiplications by a constant are
+    not counted.
     """
     widths = multipliers(config)
     bits = sum(a + b for a, b in widths)

@@ -430,3 +430,39 @@ def test_split_adders_must_be_a_bool():
     with pytest.raises(ValueError, match="pipeline.split_adders must be a bool"):
         Pipeline(split_adders=1)
     assert Pipeline.from_dict(Pipeline(split_adders=True).to_dict()).split_adders is True
+
+
+def rtlil_multipliers(unit):
+    """``(A_WIDTH, B_WIDTH)`` of every ``$mul`` cell of ``unit``'s RTLIL, sorted."""
+    from amaranth.back import rtlil
+    widths = []
+    cell = None
+    for line in rtlil.convert(unit, emit_src=False).splitlines():
+        words = line.split()
+        if words[:2] == ["cell", "$mul"]:
+            cell = {}
+        elif cell is not None and words[:1] == ["parameter"]:
+            cell[words[1]] = int(words[2])
+        elif cell is not None and words[:1] == ["end"]:
+            widths.append((cell["\\A_WIDTH"], cell["\\B_WIDTH"]))
+            cell = None
+    return sorted(widths)
+
+
+@pytest.mark.parametrize("kwargs", [
+    {}, {"normalization": "seed"}, {"normalization": "seed", "n_const": 64},
+    {"n_const": 77, "squarings": 3}, {"normalization": "blinn", "n_bits": 8, "n_frac": 2},
+], ids=["default", "seed-runtime-n", "seed-n_const", "n_const", "blinn-frac-n"])
+def test_multiplications_are_the_rtl_multipliers(kwargs):
+    from fxshade.model.sizing import cost, multipliers
+    config = DatapathConfig.from_widths(**kwargs)
+    inventory = config.multiplications()
+    variable = [(m.a_width, m.b_width) for m in inventory if m.variable]
+    unit = LobeUnit(config)
+    # Constant multiplications are shifts and adds: only the variable ones are $mul cells,
+    # at the inventory's widths (the elaboration also asserts every operand width).
+    assert rtlil_multipliers(unit) == sorted(variable)
+    assert unit.multiplications == len(inventory)
+    # The sizing search prices exactly these.
+    assert multipliers(config) == variable
+    assert cost(config)[0] == sum(a + b for a, b in variable)

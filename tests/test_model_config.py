@@ -109,3 +109,28 @@ def test_wide_configuration_leaves_int64():
 
 def test_stage_rounding_parsed():
     assert Stage(FixedFormat(False, 3, 2), "truncate").rounding is Rounding.TRUNCATE
+
+
+def test_multiplications_inventory():
+    from fxshade.model import Multiplication
+    default = DatapathConfig()
+    assert default.multiplications() == (
+        Multiplication("mul_n", 17, 10), Multiplication("mul_square0", 21, 21),
+        *(Multiplication(f"mul_square{i}", 23, 23) for i in (1, 2, 3)))
+    assert all(mul.variable for mul in default.multiplications())
+
+    runtime = DatapathConfig.from_widths(normalization="seed")
+    recip = runtime.normalization.recip_code
+    # n + 6 for n up to 1023: 11 bits; the constant 1/B multiplies the exact 23 + 11 bits.
+    assert [(m.name, m.a_width, m.b_width, m.constant) for m in runtime.multiplications()][4:] \
+        == [("mul_square3", 23, 23, None), ("mul_factor", 23, 11, None),
+            ("mul_recip", 34, recip.bit_length(), recip)]
+
+    fixed = runtime.replace(n_const=64)
+    muls = fixed.multiplications()
+    assert [m.name for m in muls] == ["mul_n"] + [f"mul_square{i}" for i in range(4)] + \
+        ["mul_factor", "mul_recip"]
+    assert (muls[0].constant, muls[0].b_width) == (64, 7)
+    assert (muls[5].constant, muls[5].a_width, muls[5].b_width) == (70, 23, 7)
+    assert muls[6].a_width == muls[5].product_width == 30
+    assert [m.name for m in muls if m.variable] == [f"mul_square{i}" for i in range(4)]

@@ -155,3 +155,34 @@ def test_cli_synthesized_choice(tmp_path, capsys):
     row = json.loads(capsys.readouterr().out)
     assert len(row["synthesized_candidates"]) == 2 and row["resources"]["dsps"] >= 1
     assert DatapathConfig.load(path).out.fmt.frac_bits == 6
+
+
+def test_constant_multiplications_cost_nothing():
+    runtime = DatapathConfig.from_widths(normalization="seed")
+    fixed = runtime.replace(n_const=64)
+    # With a run-time n, d * n and y * (n + A) are multipliers; with n_const they are shifts
+    # and adds (as is * 1/B always), so only the four squarings remain.
+    assert multipliers(runtime) == [(17, 10), (21, 21), (23, 23), (23, 23), (23, 23),
+                                    (23, 11)]
+    assert multipliers(fixed) == [(21, 21), (23, 23), (23, 23), (23, 23)]
+    assert cost(fixed)[0] == 42 + 3 * 46
+    assert cost(fixed, "ecp5")[0] == 4 * 4
+    assert cost(runtime, "ecp5")[0] == 1 + 4 * 4 + 2
+
+
+@pytest.mark.parametrize("name", ["ecp5", "ice40", "xilinx"])
+def test_dsp_blocks_use_the_target_widths(name, monkeypatch):
+    from dataclasses import replace
+
+    from fxshade.model import targets
+    from fxshade.model.sizing import dsp_blocks
+    da, db = targets.target(name).dsp_widths
+    assert dsp_blocks(da, db, name) == dsp_blocks(db, da, name) == 1
+    assert dsp_blocks(da + 1, db, name) == 2 and dsp_blocks(2 * da, 2 * db, name) == 4
+    # The count follows the Target's widths, not a copy of them.
+    monkeypatch.setitem(targets.TARGETS, name,
+                        replace(targets.TARGETS[name], dsp_widths=(da + 1, db)))
+    assert dsp_blocks(da + 1, db, name) == 1
+    config = DatapathConfig()
+    expected = sum(dsp_blocks(a, b, name) for a, b in multipliers(config))
+    assert cost(config, name)[0] == expected
