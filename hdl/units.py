@@ -7,17 +7,14 @@ They share one interface: a signed cosine code ``cos`` and an unsigned exponent 
 configuration, as ``fxshade compare`` and ``fxshade cosim --design`` use them.
 """
 
-import numpy as np
-
 from fxshade.model import DatapathConfig, FixedFormat, Stage, evaluate, lyon, blinn, schlick
 from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schlick_evaluate
 from fxshade.model.inputs import corner_cos_n, exhaustive_cos_n_blocks, random_cos_n, \
     uniform_cos_n
 
-from .unit import Unit
+from fxshade.model.targets import MULTIPLIER_MAPPINGS
 
-#: The multiplier mappings the baselines build (see :class:`~fxshade.hdl.dsp.Multiplier`).
-MULTIPLIER_MAPPINGS = ("generic", "ecp5")
+from .unit import Unit
 
 __all__ = ["Lobe", "Schlick", "Pow", "DESIGNS", "design_unit", "lyon_config", "unit_from_dict",
            "unit_from_sidecar"]

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from fxshade.model import blinn
+from fxshade.model.targets import TARGETS
 
 from fxshade.sim.cli.options import add_config_arguments, config_from_args
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
@@ -52,7 +53,7 @@ def add_arguments(parser):
     add_config_arguments(parser, pipeline=True)
     parser.add_argument("-o", "--output", metavar="DIR", required=True,
                         help="folder for compare.{csv,json,md,png} and the tools' work folders")
-    parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"], default="ecp5",
+    parser.add_argument("--target", choices=tuple(TARGETS), default="ecp5",
                         help="FPGA family (default ecp5)")
     parser.add_argument("--device", help="device (default: the target's, LFE5U-25F on ecp5)")
     parser.add_argument("--package", help="nextpnr package")

@@ -4,7 +4,7 @@
 no ``--config``, the flags modify the default configuration.
 """
 
-from fxshade.hdl.units import MULTIPLIER_MAPPINGS
+from fxshade.model.targets import MULTIPLIER_MAPPINGS
 from fxshade.model import (DatapathConfig, FixedFormat, Normalization, NormKind, Pipeline,
                            Rounding, Stage)
 from fxshade.model.fixed import MAX_CODE_BITS

@@ -11,6 +11,7 @@ from dataclasses import dataclass, fields, replace
 
 from fxshade.hdl.units import DESIGNS as UNIT_DESIGNS, design_unit, lyon_config
 from fxshade.model import DatapathConfig, FixedFormat
+from fxshade.model.targets import LONE_MULTIPLIER_BITS, MULTIPLIER_MAPPINGS
 
 __all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "lobe_with_multiplier",
            "LONE_MULTIPLIER_BITS"]
@@ -18,10 +19,6 @@ __all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "lobe_with_multip
 
 #: Names of the designs, in the order of reports.
 DESIGNS = UNIT_DESIGNS + ("multiplier",)
-
-#: Operand width of the lone multiplier: one MULT18X18D.
-LONE_MULTIPLIER_BITS = 18
-
 
 @dataclass
 class Design:
@@ -134,6 +131,9 @@ def build_design(name, config=None, *, dsp=None):
     if name not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {name!r}")
     if dsp is not None:
+        if dsp not in MULTIPLIER_MAPPINGS:
+            raise ValueError(f"dsp must be one of {', '.join(map(repr, MULTIPLIER_MAPPINGS))}, "
+                             f"not {dsp!r}")
         config = lobe_with_multiplier(config, dsp)
     if name == "multiplier":
         text, latency, description = _lone_multiplier(config.pipeline.multiplier)
