@@ -51,12 +51,6 @@ class _CosNUnit(Unit):
             inputs["n"] = n
         return inputs
 
-    def _cos_n(self, inputs):
-        n = inputs.get("n")
-        if n is None:
-            n = np.full(len(inputs["cos"]), self.n_const, dtype=np.int64)
-        return inputs["cos"], n
-
     def corner_inputs(self):
         return self._vectors(*corner_cos_n(self._config.cos, self._config.n,
                                            n_const=self.n_const))
