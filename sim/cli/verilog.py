@@ -30,6 +30,17 @@ def add_arguments(parser):
                        help="register columns before the output rounding and the clamp of t "
                             "(two cycles more; with --multiplier ecp5 also the last adder of "
                             "each DSP adder tree in two halves, one cycle more each)")
+    group = parser.add_argument_group("test bench and packaging")
+    group.add_argument("--testbench", action="store_true",
+                       help="also write a self-checking Verilog test bench TOP_tb.v and its "
+                            "golden files TOP_<field>.hex next to NAME.v (TOP: --name)")
+    group.add_argument("--tb-count", type=int, default=1000, metavar="N",
+                       help="random vectors in the test bench (default: 1000)")
+    group.add_argument("--tb-seed", type=int, default=1, metavar="S",
+                       help="seed of the vectors and of the bench's stalls (default: 1)")
+    group.add_argument("--fusesoc", action="store_true",
+                       help="also write a FuseSoC core NAME.core (with the test bench if "
+                            "--testbench)")
     add_config_arguments(parser)
 
 
@@ -46,10 +57,18 @@ def run(args):
     if extension != ".v":
         raise ValueError(f"--output must name a .v file, not {args.output!r}")
     name = args.name if args.name is not None else os.path.basename(stem)
+    if args.testbench and not (args.tb_count >= 1 and 0 <= args.tb_seed < 1 << 32):
+        raise ValueError(f"--tb-count must be >= 1 and --tb-seed in [0, 2**32), not "
+                         f"{args.tb_count} and {args.tb_seed}")
     verilog_text, sidecar = verilog(config, name=name)
     atomic_write(args.output, lambda file: file.write(verilog_text), make_folder=True)
     atomic_write(stem + ".json", lambda file: file.write(
         json.dumps(sidecar, indent=2, sort_keys=True) + "\n"))
     print(f"wrote {args.output} and {stem}.json: module {name}, latency "
           f"{sidecar['latency_cycles']} cycles, max error {sidecar['max_error_ulp']:.4g} ulp")
+    if args.testbench or args.fusesoc:
+        from fxshade.sim.verify.kit import write_kit
+        for line in write_kit(config, sidecar, args.output, testbench=args.testbench,
+                              fusesoc=args.fusesoc, count=args.tb_count, seed=args.tb_seed):
+            print(line)
     return 0
