@@ -3,7 +3,7 @@
 import json
 import os
 
-from fxshade.sim.cli.options import add_config_arguments, config_from_args, unit_from_args
+from fxshade.sim.cli.options import add_config_arguments, unit_from_args
 from fxshade.sim.verify.vectors import atomic_write
 
 HELP = "write a unit as Verilog (NAME.v) and its interface description (NAME.json)"
@@ -15,6 +15,17 @@ def add_arguments(parser):
     parser.add_argument("--name", metavar="TOP",
                         help="Verilog module name (default: NAME of the output file)")
     add_design_argument(parser)
+    group = parser.add_argument_group("test bench and packaging")
+    group.add_argument("--testbench", action="store_true",
+                       help="also write a self-checking Verilog test bench TOP_tb.v and its "
+                            "golden files TOP_<field>.hex next to NAME.v (TOP: --name)")
+    group.add_argument("--tb-count", type=int, default=1000, metavar="N",
+                       help="random vectors in the test bench (default: 1000)")
+    group.add_argument("--tb-seed", type=int, default=1, metavar="S",
+                       help="seed of the vectors and of the bench's stalls (default: 1)")
+    group.add_argument("--fusesoc", action="store_true",
+                       help="also write a FuseSoC core NAME.core (with the test bench if "
+                            "--testbench)")
     add_config_arguments(parser, pipeline=True)
 
 
@@ -32,6 +43,9 @@ def run(args):
         raise ValueError(f"--output must name a .v file, not {args.output!r}")
     unit = unit_from_args(args)
     name = args.name if args.name is not None else os.path.basename(stem)
+    if args.testbench and not (args.tb_count >= 1 and 0 <= args.tb_seed < 1 << 32):
+        raise ValueError(f"--tb-count must be >= 1 and --tb-seed in [0, 2**32), not "
+                         f"{args.tb_count} and {args.tb_seed}")
     verilog_text, sidecar = verilog(unit, name=name)
     bound = ""
     if unit.kind == "lobe":
@@ -44,4 +58,9 @@ def run(args):
         json.dumps(sidecar, indent=2, sort_keys=True) + "\n"))
     print(f"wrote {args.output} and {stem}.json: {unit.kind} unit, module {name}, latency "
           f"{sidecar['latency_cycles']} cycles{bound}")
+    if args.testbench or args.fusesoc:
+        from fxshade.sim.verify.kit import write_kit
+        for line in write_kit(unit, sidecar, args.output, testbench=args.testbench,
+                              fusesoc=args.fusesoc, count=args.tb_count, seed=args.tb_seed):
+            print(line)
     return 0
