@@ -1,14 +1,29 @@
 """Independent points of a design-space sweep, run in parallel in worker processes.
 
 Results come back in the order of the points, so they do not depend on the number of jobs.
+
+Workers never outlive the process that started them: on Linux each asks the kernel for
+SIGTERM when its parent dies (``prctl(PR_SET_PDEATHSIG)``), and on every system a watchdog
+thread in each worker exits it once the parent is gone (so even a SIGKILL of the parent
+stops them within a second). Workers ignore SIGINT: Ctrl-C reaches the parent alone, which
+then stops the pool without a traceback from each worker.
 """
 
 import os
+import signal
+import sys
+import threading
+import time
 from concurrent.futures import ProcessPoolExecutor
 
 from fxshade.model.datapath import default_threads
 
 __all__ = ["default_jobs", "map_points"]
+
+#: Seconds between two checks of a worker's watchdog that its parent is alive.
+PARENT_POLL_SECONDS = 0.5
+
+_PR_SET_PDEATHSIG = 1
 
 
 def default_jobs():
@@ -16,9 +31,63 @@ def default_jobs():
     return default_threads()
 
 
-def _single_threaded():
+def _parent_alive(parent_pid, parent_of_worker):
+    if os.getppid() != parent_of_worker:  # re-parented: the parent has exited
+        return False
+    try:
+        os.kill(parent_pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass
+    return True
+
+
+def _watch_parent(parent_pid, parent_of_worker):
+    while _parent_alive(parent_pid, parent_of_worker):
+        time.sleep(PARENT_POLL_SECONDS)
+    os._exit(1)
+
+
+def _die_with_parent():
+    """Linux: SIGTERM to this process when its parent dies; elsewhere nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass  # the watchdog still stops the worker
+
+
+def _init_worker(parent_pid):
     # Each worker is one of `jobs` processes: threads inside it would oversubscribe the cores.
     os.environ["FXSHADE_THREADS"] = "1"
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # A SIGTERM handler inherited from the parent (the CLI's) must not turn into a
+    # KeyboardInterrupt traceback here: die quietly.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent()
+    parent_of_worker = os.getppid()
+    # The parent may have died before prctl took effect; the watchdog also covers that.
+    threading.Thread(target=_watch_parent, args=(parent_pid, parent_of_worker),
+                     name="fxshade-parent-watchdog", daemon=True).start()
+
+
+def _terminate(pool):
+    """Stop every worker of ``pool`` now, running tasks included."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
+    if terminate is not None:
+        terminate()
+        return
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    for process in processes:
+        process.join(timeout=5)
 
 
 def map_points(function, points, jobs=None, on_result=None):
@@ -35,6 +104,10 @@ def map_points(function, points, jobs=None, on_result=None):
     on_result : callable, optional
         Called as ``on_result(point, result)`` as each result arrives, in order (for a
         progress bar).
+
+    If ``function`` raises, or the caller is interrupted (Ctrl-C), the workers are stopped at
+    once, the points still running included, and the exception propagates; on success they
+    are joined.
     """
     points = list(points)
     if jobs is None:
@@ -52,5 +125,12 @@ def map_points(function, points, jobs=None, on_result=None):
         return results
     if jobs <= 1:
         return collect(function(point) for point in points)
-    with ProcessPoolExecutor(max_workers=jobs, initializer=_single_threaded) as pool:
-        return collect(pool.map(function, points))
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker,
+                               initargs=(os.getpid(),))
+    try:
+        collected = collect(pool.map(function, points))
+    except BaseException:
+        _terminate(pool)
+        raise
+    pool.shutdown(wait=True)
+    return collected
