@@ -1,6 +1,8 @@
 """The specification of the fxshade lobe unit: formats, configuration, bit-accurate model,
 float references, operation counts and error measurement. No HDL here."""
 
+__version__ = __import__("importlib.metadata").metadata.version("fxshade")
+
 from .fixed import FixedFormat, Rounding, requantize, check_codes
 from .config import DatapathConfig, Stage, Normalization, NormKind, Pipeline
 from .datapath import evaluate
