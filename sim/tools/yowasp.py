@@ -31,8 +31,8 @@ def tool_path(name):
         return str(beside)
     found = shutil.which(name)
     if found is None:
-        raise SynthError(name, f"is not installed; install it with `pip install {name}` or "
-                         f"`pip install 'fxshade[synth]'`")
+        raise SynthError(name, f"is not installed; it is a dependency of fxshade: install it "
+                         f"with `pip install {name}`")
     return found
 
 
