@@ -7,7 +7,7 @@ no ``--config``, the flags modify the default configuration.
 from fxshade.model import DatapathConfig, FixedFormat, Normalization, NormKind, Rounding, Stage
 from fxshade.model.fixed import MAX_CODE_BITS
 
-__all__ = ["add_config_arguments", "config_from_args"]
+__all__ = ["add_config_arguments", "config_from_args", "check_frequency"]
 
 
 def add_config_arguments(parser):
@@ -58,6 +58,12 @@ def _check_range(flag, value, low, high):
         raise ValueError(f"{flag} must lie in [{low}, {high}], not {value}")
 
 
+def check_frequency(freq_mhz, flag="--freq"):
+    """Refuse a target frequency that is not a finite number of MHz in (0, 10000]."""
+    if freq_mhz is not None and not 0 < freq_mhz <= 10000:
+        raise ValueError(f"{flag} must be a frequency in MHz in (0, 10000], not {freq_mhz:g}")
+
+
 def config_from_args(args):
     """The configuration that ``--config`` and the width flags describe.
 
@@ -74,6 +80,12 @@ def config_from_args(args):
     norm_kind = given.get("norm", base.normalization.kind.value)
     if ("norm_a" in given or "norm_b" in given) and norm_kind != "custom":
         raise ValueError("--norm-a and --norm-b go with --norm custom")
+    if norm_kind == "custom" and base.normalization.kind.value != "custom":
+        missing = [flag for flag, name in (("--norm-a", "norm_a"), ("--norm-b", "norm_b"))
+                   if name not in given]
+        if missing:
+            raise ValueError(f"--norm custom needs {' and '.join(missing)}: the "
+                             f"normalization (n + A)/B has no default A or B")
     t_was_exact = base.t.fmt.frac_bits == base.t_full_format.frac_bits
     changes = {}
     cos, n = base.cos, base.n

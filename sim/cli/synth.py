@@ -4,7 +4,7 @@ import json
 import sys
 import tempfile
 
-from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, check_frequency, config_from_args
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
 from fxshade.sim.synthesis.synth import TARGETS, WASM_NOTE, default_device, synthesize
 
@@ -38,6 +38,7 @@ def add_arguments(parser):
 
 def run(args):
     config = config_from_args(args)
+    check_frequency(args.freq)
     device = default_device(args.target, args.device, args.package, args.speed)
     design = build_design(args.design, config, dsp=args.dsp)
     print(f"fxshade synth: {design.description} on {device.describe()}; {WASM_NOTE}",
