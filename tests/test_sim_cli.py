@@ -142,8 +142,23 @@ def test_flags_change_only_what_they_name(tmp_path):
     (["bench", "--fxp-count", "-3"], "fxp_count must be an int >= 1, not -3"),
     (["vectors", "--count", "5", "--seed", "-1", "-o", "unused.csv"],
      "seed must be an int >= 0, not -1"),
-    (["vectors", "--count", "5", "-o", "/nonexistent-folder/x.csv"],
-     "--output: the folder of '/nonexistent-folder/x.csv' does not exist"),
+    (["vectors", "--count", "5", "-o", "."], "--output must name a file, not the folder '.'"),
+    (["verilog", "-o", "."], "--output must name a .v file, not '.'"),
+    (["design", "--out-frac", "8", "-o", "."], "--output must name a file, not the folder"),
+    (["vectors", "--exhaustive", "--cos-frac", "30", "-o", "unused.csv"],
+     "--exhaustive asks for 4,398,046,511,104 vectors (4,294,967,296 cos codes of s32.30 x "
+     "1,024 n codes), about 1.06e+05 GB of csv, above --max-gb 2: narrow --cos-frac or "
+     "--n-bits, fix --n-const, or raise --max-gb"),
+    (["vectors", "--exhaustive", "-o", "unused.hex"], "about 4.29 GB of hex, above --max-gb 2"),
+    (["vectors", "--exhaustive", "-o", "unused.hex", "--max-gb", "0"],
+     "--max-gb must be a number > 0, not 0.0"),
+    (["synth", "--freq", "-5"], "--freq must be a frequency in MHz in (0, 10000], not -5"),
+    (["compare", "--freq", "nan", "-o", "unused"],
+     "--freq must be a frequency in MHz in (0, 10000], not nan"),
+    (["eval", "--cos", "0.5", "--n", "3", "--norm", "custom"],
+     "--norm custom needs --norm-a and --norm-b"),
+    (["eval", "--cos", "0.5", "--n", "3", "--norm", "custom", "--norm-a", "2"],
+     "--norm custom needs --norm-b"),
     (["report", "--jobs", "-2", "-o", "unused"], "--jobs must be an int >= 1, not -2"),
 ])
 def test_bad_arguments_name_the_parameter(argv, message, capsys):

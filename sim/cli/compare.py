@@ -23,8 +23,10 @@ neither.
 """
 
 import csv
+import io
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -32,9 +34,11 @@ import numpy as np
 
 from fxshade.model import blinn
 
-from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, check_frequency, config_from_args
+from fxshade.sim.files import atomic_files, check_not_inputs, check_output_folder, make_folders
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
-from fxshade.sim.synthesis.synth import SynthError, WASM_NOTE, default_device, netlist_cells, synthesize
+from fxshade.sim.synthesis.synth import (SynthError, WASM_NOTE, default_device, netlist_cells,
+                                         synthesize)
 
 HELP = "compare the lobe unit with Lyon g=8/32, Schlick and exact pow: error, cost and Fmax"
 
@@ -51,7 +55,8 @@ COLUMNS = ("design", "description", "multipliers", "device", "max_abs_err", "rms
 def add_arguments(parser):
     add_config_arguments(parser)
     parser.add_argument("-o", "--output", metavar="DIR", required=True,
-                        help="folder for compare.{csv,json,md,png} and the tools' work folders")
+                        help="folder for compare.{csv,json,md,png} and the tools' work folders "
+                             "(missing folders are created)")
     parser.add_argument("--target", choices=["ecp5", "ice40", "xilinx"], default="ecp5",
                         help="FPGA family (default ecp5)")
     parser.add_argument("--device", help="device (default: the target's, LFE5U-25F on ecp5)")
@@ -120,8 +125,14 @@ def division_verdict(row):
     return None
 
 
+#: Output files of :func:`write_outputs`.
+OUTPUT_FILES = ("compare.csv", "compare.json", "compare.md", "compare.png")
+
+
 def compute_ratios(rows):
-    """The three ratios of the performance targets, from rows of one run (None if missing)."""
+    """The lobe unit against the other designs, from rows of one run, each with what it
+    compares (``label``), its measured ``value`` (None if a design or a measurement is
+    missing) and the ``target`` the lobe unit was designed for."""
     by_name = {row["design"]: row for row in rows}
 
     def ratio(top, bottom):
@@ -134,13 +145,17 @@ def compute_ratios(rows):
     power = by_name.get("pow", {})
     return {
         "lobe_fmax_over_lone_multiplier": {
+            "label": "lobe unit Fmax / lone 18x18 multiplier Fmax",
             "value": ratio(lobe.get("fmax_mhz"), lone.get("fmax_mhz")), "target": 2.0},
         "schlick_logic_ffs_over_lobe": {
+            "label": "Schlick LUT sites + FFs / lobe unit LUT sites + FFs",
             "value": ratio(schlick.get("logic_plus_ffs"), lobe.get("logic_plus_ffs")),
             "target": 3.0},
-        "pow_dsps_over_lobe": {"value": ratio(power.get("dsps"), lobe.get("dsps")),
+        "pow_dsps_over_lobe": {"label": "exact pow DSP blocks / lobe unit DSP blocks",
+                               "value": ratio(power.get("dsps"), lobe.get("dsps")),
                                "target": 2.0},
-        "lobe_dsps": {"value": lobe.get("dsps"), "target": 5, "at_most": True},
+        "lobe_dsps": {"label": "lobe unit DSP blocks", "value": lobe.get("dsps"), "target": 5,
+                      "at_most": True},
     }
 
 
@@ -157,16 +172,13 @@ def _format(value):
 def write_outputs(rows, ratios, meta, output):
     """Write compare.csv, compare.json, compare.md and compare.png to ``output``."""
     output = Path(output)
-    output.mkdir(parents=True, exist_ok=True)
-    with open(output / "compare.csv", "w", newline="", encoding="utf-8") as file:
-        writer = csv.writer(file)
-        writer.writerow(COLUMNS)
-        for row in rows:
-            writer.writerow([_format(row.get(column)) for column in COLUMNS])
-    with open(output / "compare.json", "w", encoding="utf-8") as file:
-        json.dump({"meta": meta, "rows": rows, "ratios": ratios}, file, indent=2,
-                  sort_keys=True)
-        file.write("\n")
+    table = io.StringIO()
+    writer = csv.writer(table, lineterminator="\n")
+    writer.writerow(COLUMNS)
+    for row in rows:
+        writer.writerow([_format(row.get(column)) for column in COLUMNS])
+    data = json.dumps({"meta": meta, "rows": rows, "ratios": ratios}, indent=2,
+                      sort_keys=True) + "\n"
     lines = [f"# fxshade compare: {meta['device']}", "",
              f"Configuration: {meta['config_summary']}. Error against float Blinn "
              f"over {meta['error_sampling']}.", "",
@@ -174,29 +186,34 @@ def write_outputs(rows, ratios, meta, output):
              "|" + "---|" * (len(COLUMNS) - 1)]
     for row in rows:
         lines.append("| " + " | ".join(_format(row.get(c)) for c in COLUMNS[:-1]) + " |")
-    lines += ["", "Ratios (targets of issue 6):", ""]
-    for name, info in ratios.items():
+    measured = [info for info in ratios.values() if info["value"] is not None]
+    if measured:
+        lines += ["", "The lobe unit against the other designs (measured here):", ""]
+    for info in measured:
         value = info["value"]
         relation = "<=" if info.get("at_most") else ">="
-        verdict = "" if value is None else (
-            "met" if (value <= info["target"] if info.get("at_most")
-                      else value >= info["target"]) else "missed")
-        lines.append(f"- {name}: {_format(value)} (target {relation} {info['target']}) "
-                     f"{verdict}")
+        met = value <= info["target"] if info.get("at_most") else value >= info["target"]
+        lines.append(f"- {info.get('label', '')}: {_format(value)} (goal {relation} "
+                     f"{info['target']}: {'met' if met else 'missed'})")
     lines += ["", "Division checks: " + ", ".join(
         f"{row['design']} {'pass' if row['division_ok'] else 'FAIL'}"
         for row in rows if row.get("division_ok") is not None)]
     notes = [f"- {row['design']}: {note}" for row in rows for note in row.get("notes", [])]
     if notes:
         lines += ["", "Notes:", ""] + notes
-    (output / "compare.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    _plot(rows, output / "compare.png", meta)
+    contents = [table.getvalue().encode(), data.encode(), ("\n".join(lines) + "\n").encode(),
+                _plot(rows, meta)]
+    # All four or none: a folder never holds a table of one run and a plot of another.
+    with make_folders(output), atomic_files([output / name for name in OUTPUT_FILES],
+                                            binary=True) as files:
+        for file, content in zip(files, contents):
+            file.write(content)
 
 
-def _plot(rows, path, meta):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def _plot(rows, meta):
+    """compare.png, as bytes."""
+    from fxshade.sim.reports.report import pyplot
+    plt = pyplot()
     names = [row["design"] for row in rows]
     panels = [("max |error| vs Blinn", "max_abs_err", True),
               ("LUT sites + FFs", "logic_plus_ffs", False),
@@ -215,8 +232,10 @@ def _plot(rows, path, meta):
         axis.tick_params(axis="x", rotation=45)
     figure.suptitle(f"fxshade designs at matched formats, {meta['device']}")
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
     plt.close(figure)
+    return buffer.getvalue()
 
 
 def _progress(message):
@@ -228,6 +247,18 @@ def run(args):
     if config.normalization.enabled:
         raise ValueError("compare measures the lobe against Blinn's cos^n: use --norm none")
     output = Path(args.output)
+    check_frequency(args.freq)
+    # Before minutes of synthesis: the folder can be made, and no input is overwritten.
+    check_output_folder(output, "--output")
+    check_not_inputs([("--output", output / name) for name in OUTPUT_FILES],
+                     [("--config", args.config)])
+    config_path = args.config and os.path.realpath(args.config)
+    for name in args.designs:
+        work = os.path.realpath(output / name)
+        if config_path and os.path.commonpath([config_path, work]) == work:
+            raise ValueError(f"--output: the work folder {str(output / name)!r} of {name} "
+                             f"holds the input file {args.config!r} of --config; choose "
+                             f"another --output")
     device = default_device(args.target, args.device, args.package, args.speed)
     fallback = None
     if args.target == "ecp5" and args.fallback_device != "none":

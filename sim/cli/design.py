@@ -5,6 +5,7 @@ import os
 
 from fxshade.model import DatapathConfig, NormKind
 from fxshade.model.sizing import SizingGoal, design
+from fxshade.sim.files import atomic_write, check_not_inputs, check_output_file
 from fxshade.sim.parallel import map_points
 
 HELP = ("search the internal widths and rounding for the cheapest configuration within an "
@@ -50,7 +51,8 @@ def add_arguments(parser):
                         help="worker processes for --table (default: the machine's cores)")
     parser.add_argument("--json", action="store_true", help="print JSON")
     parser.add_argument("-o", "--output", metavar="CONFIG.json",
-                        help="write the configuration (not with --table)")
+                        help="write the configuration (not with --table); missing folders "
+                             "are created")
 
 
 def _fixed_part(args):
@@ -142,6 +144,9 @@ def run(args):
     if out_frac is None:
         raise ValueError("--out-frac is required unless --table or --config")
     _check_synth(args)
+    if args.output:  # before the search, which can take minutes
+        check_output_file(args.output, "--output")
+        check_not_inputs([("--output", args.output)], [("--config", args.config)])
     goal = _goal(args, out_frac)
     if args.synth:
         row, config = _solve(goal, args.synth, args.workdir)
@@ -149,7 +154,7 @@ def run(args):
         result = design(goal)
         row, config = result.to_dict(), result.config
     if args.output:
-        config.save(args.output)
+        atomic_write(args.output, lambda file: file.write(config.to_json()))
     if args.json:
         print(json.dumps(row, indent=2, sort_keys=True))
     else:

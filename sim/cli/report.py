@@ -3,6 +3,7 @@
 import os
 
 from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.files import check_not_inputs, check_output_folder
 
 HELP = ("write an offline HTML report (error, energy, error against bit width, rendered "
         "highlights) with its CSV/JSON data and PNG plots")
@@ -10,7 +11,7 @@ HELP = ("write an offline HTML report (error, energy, error against bit width, r
 
 def add_arguments(parser):
     parser.add_argument("-o", "--output", required=True, metavar="DIR",
-                        help="directory to write into (created if needed)")
+                        help="folder to write into (missing folders are created)")
     parser.add_argument("--quick", action="store_true",
                         help="a reduced sweep and fewer exponents (about 30 s)")
     parser.add_argument("--grid", action="store_true",
@@ -24,11 +25,15 @@ def add_arguments(parser):
 
 
 def run(args):
-    from fxshade.sim.reports.report import ReportPlan, build_report
+    from fxshade.sim.reports.report import ReportPlan, build_report, output_files
     config = config_from_args(args)
     if args.jobs is not None and args.jobs < 1:
         raise ValueError(f"--jobs must be an int >= 1, not {args.jobs}")
-    build_report(args.output, plan=ReportPlan(quick=args.quick, grid=args.grid), config=config,
+    plan = ReportPlan(quick=args.quick, grid=args.grid)
+    check_output_folder(args.output, "--output")
+    check_not_inputs([("--output", path) for path in output_files(args.output, plan)],
+                     [("--config", args.config)])
+    build_report(args.output, plan=plan, config=config,
                  progress=not args.no_progress, jobs=args.jobs)
     print(os.path.join(args.output, "report.html"))
     return 0

@@ -6,14 +6,15 @@ import os
 from fxshade.model import Pipeline
 
 from fxshade.sim.cli.options import add_config_arguments, config_from_args
-from fxshade.sim.verify.vectors import atomic_write
+from fxshade.sim.files import atomic_files, check_not_inputs, check_output_file
 
 HELP = "write the lobe unit as Verilog (NAME.v) and its interface description (NAME.json)"
 
 
 def add_arguments(parser):
     parser.add_argument("-o", "--output", required=True, metavar="DIR/NAME.v",
-                        help="the Verilog file to write; the sidecar goes next to it as NAME.json")
+                        help="the Verilog file to write; the sidecar goes next to it as NAME.json "
+                             "(missing folders are created)")
     parser.add_argument("--name", metavar="TOP",
                         help="Verilog module name (default: NAME of the output file)")
     group = parser.add_argument_group("pipelining (override the configuration's pipeline)")
@@ -45,11 +46,14 @@ def run(args):
     stem, extension = os.path.splitext(args.output)
     if extension != ".v":
         raise ValueError(f"--output must name a .v file, not {args.output!r}")
+    check_output_file(args.output, "--output")
+    check_not_inputs([("--output", args.output), ("the sidecar of --output", stem + ".json")],
+                     [("--config", args.config)])
     name = args.name if args.name is not None else os.path.basename(stem)
     verilog_text, sidecar = verilog(config, name=name)
-    atomic_write(args.output, lambda file: file.write(verilog_text), make_folder=True)
-    atomic_write(stem + ".json", lambda file: file.write(
-        json.dumps(sidecar, indent=2, sort_keys=True) + "\n"))
+    with atomic_files([args.output, stem + ".json"]) as (v_file, json_file):  # both or neither
+        v_file.write(verilog_text)
+        json_file.write(json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
     print(f"wrote {args.output} and {stem}.json: module {name}, latency "
           f"{sidecar['latency_cycles']} cycles, max error {sidecar['max_error_ulp']:.4g} ulp")
     return 0

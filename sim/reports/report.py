@@ -21,6 +21,8 @@ import numpy as np
 from fxshade.model import OPERATION_COUNTS, DatapathConfig, blinn, evaluate, schlick, seed
 from fxshade.model.energy import LOBES, energy_findings, quadrature_error, reflectance
 from fxshade.model.metrics import APPROXIMATIONS, approximation_error, quantization_error
+from fxshade.model.errors import ToolError
+from fxshade.sim.files import atomic_write, check_output_folder, make_folders
 from fxshade.sim.reports import render
 from fxshade.sim.reports.sweep import (COS_FRAC_RANGE, ENERGY_EXPONENTS, ENERGY_INCIDENCES,
                     INTERNAL_FRAC_RANGE, SWEEP_EXPONENTS, Progress, axis_points, grid_points,
@@ -176,24 +178,35 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None):
 def _write_csv(path, rows):
     if not rows:
         return
-    with open(path, "w", newline="", encoding="utf-8") as file:
+
+    def write(file):
         writer = csv.DictWriter(file, fieldnames=list(rows[0]), lineterminator="\n")
         writer.writeheader()
         for row in rows:
             writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
+    atomic_write(path, write, encoding="utf-8")
 
 
 def _write_json(path, data):
-    with open(path, "w", encoding="utf-8") as file:
-        json.dump(data, file, indent=1, sort_keys=True)
-        file.write("\n")
+    atomic_write(path, lambda file: file.write(json.dumps(data, indent=1, sort_keys=True)
+                                               + "\n"), encoding="utf-8")
+
+
+def pyplot():
+    """``matplotlib.pyplot`` with the Agg backend, or a ToolError naming the package."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise ToolError("matplotlib", "is not installed; the plots need it "
+                        "(pip install matplotlib)") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
 
 
 def _figure(width=7.5, height=4.2):
     # Margins are set by hand: tight_layout on log axes costs seconds per figure.
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     plt.rcParams.update({"font.size": 9, "svg.hashsalt": "fxshade"})
     return plt.figure(figsize=(width, height), dpi=90)
 
@@ -204,8 +217,7 @@ def _save(fig, path):
     fig.savefig(buffer, format="png", metadata=_PNG_METADATA)
     plt.close(fig)
     data = buffer.getvalue()
-    with open(path, "wb") as file:
-        file.write(data)
+    atomic_write(path, lambda file: file.write(data), binary=True)
     return data
 
 
@@ -530,6 +542,19 @@ def _html(tables, images, render_stats):
     return "\n".join(parts)
 
 
+def output_files(out_dir, plan=ReportPlan()):
+    """The paths of every file :func:`build_report` writes into ``out_dir``."""
+    plots = ["sweep.png", "lobes.png", "energy.png", "opcounts.png",
+             *(f"render_n{n}.png" for n in RENDER_EXPONENTS)]
+    if plan.grid:
+        plots.append("sweep_grid.png")
+    names = ["report.html", "tables.json",
+             *(f"{name}.csv" for name in ("sweep", "energy", "approximation", "lobes",
+                                          "opcounts", "renders"))]
+    return ([os.path.join(out_dir, name) for name in names]
+            + [os.path.join(out_dir, "plots", name) for name in plots])
+
+
 def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True, jobs=None):
     """Compute and write the report into ``out_dir`` (created if needed); ``jobs`` as for
     :func:`compute_tables`.
@@ -544,9 +569,15 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True, jobs
         The tables (see :func:`compute_tables`).
     """
     config = DatapathConfig() if config is None else config
+    check_output_folder(out_dir, "--output")  # before minutes of computation
+    pyplot()
     tables = compute_tables(plan, config, progress, jobs)
-    plots = os.path.join(out_dir, "plots")
-    os.makedirs(plots, exist_ok=True)
+    with make_folders(out_dir), make_folders(os.path.join(out_dir, "plots")) as plots:
+        _write_report(out_dir, plots, tables, plan, config)
+    return tables
+
+
+def _write_report(out_dir, plots, tables, plan, config):
     images = {}
     _, _, cos_held, internal_held = plan.axes()
     images.update(_plot_sweep(tables["sweep"], plots, cos_held, internal_held))
@@ -561,6 +592,6 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True, jobs
     for name in ("sweep", "energy", "approximation", "lobes", "opcounts", "renders"):
         _write_csv(os.path.join(out_dir, f"{name}.csv"), tables[name])
     _write_json(os.path.join(out_dir, "tables.json"), tables)
-    with open(os.path.join(out_dir, "report.html"), "w", encoding="utf-8") as file:
-        file.write(_html(tables, images, render_stats))
-    return tables
+    page = _html(tables, images, render_stats)
+    atomic_write(os.path.join(out_dir, "report.html"), lambda file: file.write(page),
+                 encoding="utf-8")

@@ -1,15 +1,14 @@
 """Golden vectors: inputs and the model's outputs, for users' own test benches."""
 
-import contextlib
-import os
-import tempfile
-
 import numpy as np
 
 from fxshade.model import evaluate
+# Moved to fxshade.sim.files, which owns how every command writes; importable here as before.
+from fxshade.sim.files import atomic_files, atomic_write
 
-__all__ = ["random_inputs", "exhaustive_blocks", "exhaustive_inputs", "golden_blocks",
-           "write_csv", "write_hex", "hex_lines", "atomic_files", "atomic_write"]
+__all__ = ["random_inputs", "exhaustive_count", "exhaustive_bytes", "exhaustive_blocks",
+           "exhaustive_inputs", "golden_blocks", "write_csv", "write_hex", "hex_lines",
+           "atomic_files", "atomic_write"]
 
 
 def random_inputs(config, count, seed):
@@ -41,16 +40,55 @@ def random_inputs(config, count, seed):
     return cos.astype(np.int64), n
 
 
+def _n_codes(config):
+    if config.n_const is not None:
+        return np.array([config.n_const], dtype=np.int64)
+    return config.n.codes()
+
+
+def exhaustive_count(config):
+    """The number of ``(cos, n)`` pairs of :func:`exhaustive_blocks`."""
+    n_count = 1 if config.n_const is not None else config.n.max_code - config.n.min_code + 1
+    return (config.cos.max_code - config.cos.min_code + 1) * n_count
+
+
+def _decimal_width(fmt):
+    return max(len(str(fmt.min_code)), len(str(fmt.max_code)))
+
+
+def exhaustive_bytes(config, fmt):
+    """An upper bound of the bytes that :func:`write_csv` (``fmt="csv"``) or
+    :func:`write_hex` (``fmt="hex"``, the three files together) write for every input."""
+    if fmt == "csv":
+        row = (_decimal_width(config.cos) + _decimal_width(config.n)
+               + _decimal_width(config.out.fmt) + 3)
+        return len("cos_code,n_code,y_code\n") + exhaustive_count(config) * row
+    if fmt == "hex":
+        row = sum(-(-f.word_bits // 4) + 1 for f in (config.cos, config.n, config.out.fmt))
+        return exhaustive_count(config) * row
+    raise ValueError(f"fmt must be 'csv' or 'hex', not {fmt!r}")
+
+
 def exhaustive_blocks(config, rows=1 << 20):
     """Every cos code times every n code (or ``n_const``), cos varying fastest, as ``(cos, n)``
-    blocks of whole rows of about ``rows`` pairs, so that memory stays bounded."""
-    n_codes = (np.array([config.n_const]) if config.n_const is not None
-               else config.n.codes())
-    cos_codes = config.cos.codes()
-    per_block = max(1, rows // len(cos_codes))
-    for start in range(0, len(n_codes), per_block):
-        block = n_codes[start:start + per_block]
-        yield np.tile(cos_codes, len(block)), np.repeat(block, len(cos_codes))
+    blocks of at most ``max(rows, 1)`` pairs, so that memory stays bounded whatever the
+    widths: a block holds whole rows of cos codes when they fit, else part of one row."""
+    if isinstance(rows, bool) or not isinstance(rows, int) or rows < 1:
+        raise ValueError(f"rows must be an int >= 1, not {rows!r}")
+    n_codes = _n_codes(config)
+    low, high = config.cos.min_code, config.cos.max_code
+    cos_count = high - low + 1
+    if cos_count <= rows:
+        cos_codes = np.arange(low, high + 1, dtype=np.int64)
+        per_block = rows // cos_count
+        for start in range(0, len(n_codes), per_block):
+            block = n_codes[start:start + per_block]
+            yield np.tile(cos_codes, len(block)), np.repeat(block, cos_count)
+        return
+    for n_code in n_codes.tolist():
+        for start in range(low, high + 1, rows):
+            cos = np.arange(start, min(start + rows, high + 1), dtype=np.int64)
+            yield cos, np.full(len(cos), n_code, dtype=np.int64)
 
 
 def exhaustive_inputs(config):
@@ -65,49 +103,11 @@ def golden_blocks(config, blocks):
         yield cos, n, evaluate(cos, n, config)
 
 
-@contextlib.contextmanager
-def atomic_files(paths, *, make_folder=False, name="--output"):
-    """Text files that appear under ``paths`` only if the block completes: each is written
-    as a temporary file in its folder and renamed at the end, so nothing half-written is left.
-
-    With ``make_folder``, missing folders are created; otherwise they raise a ValueError
-    naming ``name``.
-    """
-    temporaries, files = [], []
-    try:
-        for path in paths:
-            folder = os.path.dirname(os.path.abspath(path))
-            if make_folder:
-                os.makedirs(folder, exist_ok=True)
-            elif not os.path.isdir(folder):
-                raise ValueError(f"{name}: the folder of {path!r} does not exist")
-            handle, temporary = tempfile.mkstemp(dir=folder, prefix=".fxshade-", suffix=".tmp")
-            temporaries.append(temporary)
-            files.append(os.fdopen(handle, "w", encoding="ascii", newline="\n"))
-        yield files
-        for file in files:
-            file.close()
-        for temporary, path in zip(temporaries, paths):
-            os.replace(temporary, path)
-        temporaries = []
-    finally:
-        for file in files:
-            file.close()
-        for temporary in temporaries:
-            os.unlink(temporary)
-
-
-def atomic_write(path, write, *, make_folder=False, name="--output"):
-    """Write one text file through :func:`atomic_files`; ``write(file)`` fills it."""
-    with atomic_files([path], make_folder=make_folder, name=name) as (file,):
-        write(file)
-
-
-def write_csv(path, blocks):
+def write_csv(path, blocks, *, flag="--output"):
     """Write ``cos_code,n_code,y_code`` rows of signed decimal integers from ``(cos, n, y)``
     blocks. Returns the number of rows."""
     rows = 0
-    with atomic_files([path]) as (file,):
+    with atomic_files([path], flag=flag) as (file,):
         file.write("cos_code,n_code,y_code\n")
         for cos, n, y in blocks:
             # Formatting Python ints is four times as fast as np.savetxt.
@@ -124,7 +124,7 @@ def hex_lines(codes, bits):
     return "".join(f"{int(code) & mask:0{digits}x}\n" for code in codes)
 
 
-def write_hex(stem, blocks, config):
+def write_hex(stem, blocks, config, *, flag="--output"):
     """Write ``$readmemh`` files ``STEM_cos.hex``, ``STEM_n.hex`` and ``STEM_y.hex`` from
     ``(cos, n, y)`` blocks: one word a line, in two's complement of the port's width.
 
@@ -133,7 +133,7 @@ def write_hex(stem, blocks, config):
     paths = [f"{stem}_{name}.hex" for name in ("cos", "n", "y")]
     formats = (config.cos, config.n, config.out.fmt)
     rows = 0
-    with atomic_files(paths) as files:
+    with atomic_files(paths, flag=flag) as files:
         for block in blocks:
             for file, codes, fmt in zip(files, block, formats):
                 file.write(hex_lines(codes, fmt.word_bits))
