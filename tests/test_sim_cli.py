@@ -334,3 +334,25 @@ def test_interrupted_report_leaves_no_folders(tmp_path, monkeypatch):
     monkeypatch.setattr(report, "_plot_sweep", interrupted)
     assert main(["report", "--no-progress", "-o", str(tmp_path / "r")]) == 130
     assert os.listdir(tmp_path) == []
+
+
+def test_exhaustive_blocks_stay_bounded_when_one_row_is_huge():
+    import itertools
+    from fxshade.sim.verify.vectors import exhaustive_blocks, exhaustive_count
+    config = DatapathConfig.from_widths(cos_frac=30, n_bits=4)
+    blocks = list(itertools.islice(exhaustive_blocks(config, rows=1000), 3))
+    assert [len(cos) for cos, _ in blocks] == [1000] * 3
+    assert blocks[1][0][0] == blocks[0][0][-1] + 1 and (blocks[0][1] == 0).all()
+    assert exhaustive_count(config) == (1 << 32) * 16
+
+
+def test_exhaustive_bytes_bound_the_files(tmp_path):
+    from fxshade.sim.verify.vectors import exhaustive_bytes
+    config = DatapathConfig.from_widths(cos_frac=5, n_bits=4)
+    flags = ["--cos-frac", "5", "--n-bits", "4"]
+    assert main(["vectors", "--exhaustive", "-o", str(tmp_path / "v.csv"), *flags]) == 0
+    assert main(["vectors", "--exhaustive", "-o", str(tmp_path / "v.hex"), *flags]) == 0
+    csv_size = os.path.getsize(tmp_path / "v.csv")
+    hex_size = sum(os.path.getsize(tmp_path / f"v_{n}.hex") for n in ("cos", "n", "y"))
+    assert 0.6 * exhaustive_bytes(config, "csv") < csv_size <= exhaustive_bytes(config, "csv")
+    assert hex_size == exhaustive_bytes(config, "hex")
