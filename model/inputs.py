@@ -107,16 +107,28 @@ def random_cos_n(cos, n, count, seed=0, *, exponent=16, n_const=None):
 
 def exhaustive_cos_n_blocks(cos, n, rows=1 << 20, *, n_codes=None, n_const=None):
     """Every cos code times every n code (or ``n_codes``, or ``n_const``), cos varying
-    fastest, as ``(cos, n)`` blocks of whole rows of about ``rows`` pairs (bounded memory)."""
+    fastest, as ``(cos, n)`` blocks of at most ``rows`` pairs, so that memory stays bounded
+    whatever the widths: a block holds whole rows of cos codes when they fit, else part of
+    one row."""
     _check_formats(cos, n, n_const)
+    if isinstance(rows, bool) or not isinstance(rows, (int, np.integer)) or rows < 1:
+        raise ValueError(f"rows must be an int >= 1, not {rows!r}")
     if n_const is not None:
         n_all = np.array([n_const], dtype=np.int64)
     elif n_codes is not None:
         n_all = np.asarray(n_codes, dtype=np.int64)
     else:
         n_all = n.codes()
-    cos_codes = cos.codes()
-    per_block = max(1, rows // len(cos_codes))
-    for start in range(0, len(n_all), per_block):
-        block = n_all[start:start + per_block]
-        yield np.tile(cos_codes, len(block)), np.repeat(block, len(cos_codes))
+    low, high = cos.min_code, cos.max_code
+    cos_count = high - low + 1
+    if cos_count <= rows:
+        cos_codes = np.arange(low, high + 1, dtype=np.int64)
+        per_block = rows // cos_count
+        for start in range(0, len(n_all), per_block):
+            block = n_all[start:start + per_block]
+            yield np.tile(cos_codes, len(block)), np.repeat(block, cos_count)
+        return
+    for n_code in n_all.tolist():
+        for start in range(low, high + 1, rows):
+            codes = np.arange(start, min(start + rows, high + 1), dtype=np.int64)
+            yield codes, np.full(len(codes), n_code, dtype=np.int64)

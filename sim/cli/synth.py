@@ -4,7 +4,7 @@ import json
 import sys
 import tempfile
 
-from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, check_frequency, config_from_args
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
 from fxshade.model.targets import TARGETS
 from fxshade.sim.synthesis.synth import WASM_NOTE, default_device, synthesize
@@ -35,6 +35,7 @@ def add_arguments(parser):
 
 def run(args):
     config = config_from_args(args)
+    check_frequency(args.freq)
     device = default_device(args.target, args.device, args.package, args.speed)
     if args.freq is not None and not 1 <= args.freq <= 2000:
         raise ValueError(f"--freq must lie in [1, 2000] MHz, not {args.freq}")

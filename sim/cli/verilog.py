@@ -4,14 +4,15 @@ import json
 import os
 
 from fxshade.sim.cli.options import add_config_arguments, unit_from_args
-from fxshade.sim.verify.vectors import atomic_write
+from fxshade.sim.files import atomic_files, check_not_inputs, check_output_file
 
 HELP = "write a unit as Verilog (NAME.v) and its interface description (NAME.json)"
 
 
 def add_arguments(parser):
     parser.add_argument("-o", "--output", required=True, metavar="DIR/NAME.v",
-                        help="the Verilog file to write; the sidecar goes next to it as NAME.json")
+                        help="the Verilog file to write; the sidecar goes next to it as NAME.json "
+                             "(missing folders are created)")
     parser.add_argument("--name", metavar="TOP",
                         help="Verilog module name (default: NAME of the output file)")
     add_design_argument(parser)
@@ -41,6 +42,9 @@ def run(args):
     stem, extension = os.path.splitext(args.output)
     if extension != ".v":
         raise ValueError(f"--output must name a .v file, not {args.output!r}")
+    check_output_file(args.output, "--output")
+    check_not_inputs([("--output", args.output), ("the sidecar of --output", stem + ".json")],
+                     [("--config", args.config)])
     unit = unit_from_args(args)
     name = args.name if args.name is not None else os.path.basename(stem)
     if args.testbench and not (args.tb_count >= 1 and 0 <= args.tb_seed < 1 << 32):
@@ -53,9 +57,9 @@ def run(args):
         from fxshade.model import error_bound
         sidecar["max_error_ulp"] = float(error_bound(unit.config).max_ulp)
         bound = f", max error {sidecar['max_error_ulp']:.4g} ulp"
-    atomic_write(args.output, lambda file: file.write(verilog_text), make_folder=True)
-    atomic_write(stem + ".json", lambda file: file.write(
-        json.dumps(sidecar, indent=2, sort_keys=True) + "\n"))
+    with atomic_files([args.output, stem + ".json"]) as (v_file, json_file):  # both or neither
+        v_file.write(verilog_text)
+        json_file.write(json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
     print(f"wrote {args.output} and {stem}.json: {unit.kind} unit, module {name}, latency "
           f"{sidecar['latency_cycles']} cycles{bound}")
     if args.testbench or args.fusesoc:
