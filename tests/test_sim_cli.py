@@ -235,9 +235,9 @@ def test_debug_shows_the_traceback(capsys):
     assert "Traceback (most recent call last)" in err and "fxshade eval: error" not in err
 
 
-def test_os_errors_are_status_1(capsys, tmp_path):
-    assert main(["eval", "--cos", "1", "--n", "1", "--config", str(tmp_path / "none.json")]) == 1
-    assert capsys.readouterr().err.endswith("none.json: No such file or directory\n")
+def test_a_missing_input_file_is_bad_input(capsys, tmp_path):
+    assert main(["eval", "--cos", "1", "--n", "1", "--config", str(tmp_path / "none.json")]) == 2
+    assert capsys.readouterr().err.endswith("none.json' (No such file or directory)\n")
 
 
 # Outputs: never over an input, with the umask's permissions.
