@@ -21,7 +21,6 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from fxshade.model.baselines import PowConfig, SchlickConfig
-from fxshade.model.fixed import Rounding
 
 from .dsp import Multiplier, MULTIPLIER_TARGETS, multiplier_latency
 from .fixed import clamp_unit, name_unused, narrow, requantize, shape_of
@@ -216,6 +215,11 @@ class _BaselineUnit(wiring.Component):
     @property
     def config(self):
         return self._config
+
+    @property
+    def target(self):
+        """The multiplier mapping, ``"generic"`` or ``"ecp5"``."""
+        return self._target
 
 
 class SchlickUnit(_BaselineUnit):

@@ -11,9 +11,10 @@ slowest path (DESIGN.md reports above 500 MHz for the primitive alone).
 * ``target="ecp5"``: the operands are cut into 18-bit limbs; each pair of limbs is one
   MULT18X18D with its A/B input, pipeline and output registers (3 cycles), followed by a
   fabric register (1 cycle): the route from a DSP output into the fabric took 1.1 to 1.4 ns
-  in nextpnr on an LFE5U-25F, too long to share a cycle with an adder at 300 MHz. The partial products
-  are summed by a binary tree of fabric adders with a register after each level; the low bits
-  of a sum that only one term covers pass by its adder, which keeps the carry chains short.
+  in nextpnr on an LFE5U-25F, too long to share a cycle with an adder at 300 MHz. The partial
+  products are summed by a binary tree of fabric adders with a register after each level; the
+  low bits of a sum that only one term covers pass by its adder, which keeps the carry chains
+  short.
   With ``split_adders=True`` the last level, the longest carry chain, is cut in two halves: the
   low half and its carry-out in one registered cycle, the high half with that carry in the next
   (one cycle more).

@@ -24,7 +24,7 @@ import tempfile
 import re
 
 from amaranth.back import rtlil
-from amaranth.hdl import Elaboratable, Module, Shape, Signal
+from amaranth.hdl import Elaboratable, Module, Signal
 
 from fxshade.model.config import DatapathConfig
 from fxshade.model.errors import ToolError

@@ -57,8 +57,8 @@ class LobeUnit(wiring.Component):
 
     With ``config.pipeline.registers == "every"``, a register column follows the clamp and every
     multiplication with its re-quantization (the last one is the output register); with
-    ``"single"``, the output register is the only one. ``mul_input_regs`` and ``mul_output_regs`` add columns before and after
-    each multiplication, including the constant ones (``d * n_const``, ``* 1/B``,
+    ``"single"``, the output register is the only one. ``mul_input_regs`` and
+    ``mul_output_regs`` add columns before and after each multiplication, including the constant ones (``d * n_const``, ``* 1/B``,
     ``* (n_const + A)``), which are built from shifts and adds. With
     ``config.pipeline.multiplier == "ecp5"`` the multiplications of two variables are
     :class:`~fxshade.hdl.dsp.Multiplier` blocks of MULT18X18D with their own registers (with

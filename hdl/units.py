@@ -27,8 +27,13 @@ DESIGNS = ("lobe", "lyon8", "lyon32", "schlick", "pow")
 class _CosNUnit(Unit):
     """What the units with a cos and an n input share: their inputs and test vectors."""
 
-    #: The g of ``(1 - c) n < g`` that bounds the region where the output is non-zero.
-    lit_exponent = 16
+    #: The share of :meth:`random_inputs` drawn where the output is not zero.
+    lit_fraction = 0.75
+
+    @property
+    def lit_limit(self):
+        """A bound of ``(1 - c) n`` beyond which the output rounds to zero (about)."""
+        return 16.0
 
     @property
     def n_const(self):
@@ -61,7 +66,9 @@ class _CosNUnit(Unit):
 
     def random_inputs(self, count, seed=0):
         return self._vectors(*random_cos_n(self._config.cos, self._config.n, count, seed,
-                                           exponent=self.lit_exponent, n_const=self.n_const))
+                                           exponent=self.lit_limit,
+                                           lit_fraction=self.lit_fraction,
+                                           n_const=self.n_const))
 
     def exhaustive_blocks(self, rows=1 << 20, *, n_codes=None):
         """Every cos code times every n code (or ``n_codes``), cos varying fastest."""
@@ -102,8 +109,10 @@ class Lobe(_CosNUnit):
         return self._config.n_const
 
     @property
-    def lit_exponent(self):
-        return self._config.exponent
+    def lit_limit(self):
+        # (1 - x/g)**g reaches half an output LSB at x = g (1 - 2**(-(F + 1)/g)).
+        g, frac = self._config.exponent, self._config.out.fmt.frac_bits
+        return g * (1 - 2.0 ** (-(frac + 1) / g))
 
     @property
     def latency(self):
@@ -173,6 +182,11 @@ class Schlick(_Baseline):
     def _evaluate(self, inputs):
         return {"y": schlick_evaluate(inputs["cos"], inputs["n"], self._config)}
 
+    @property
+    def lit_limit(self):
+        # c / (n (1 - c) + c) stays above an LSB for almost every c > 0: all of [0, 1].
+        return float(self._config.n.max_code + 1)
+
     def reference(self, c, n):
         return schlick(c, n)
 
@@ -197,6 +211,11 @@ class Pow(_Baseline):
 
     def _evaluate(self, inputs):
         return {"y": pow_evaluate(inputs["cos"], inputs["n"], self._config)}
+
+    @property
+    def lit_limit(self):
+        # c**n ~ exp(-(1 - c) n) reaches half an output LSB at (1 - c) n = (F + 1) ln 2.
+        return (self._config.out.fmt.frac_bits + 1) * 0.6931471805599453
 
     def reference(self, c, n):
         return blinn(c, n)

@@ -14,14 +14,16 @@ import numpy as np
 from .config import DatapathConfig, INT64_BITS
 from .fixed import Rounding, check_codes, check_range, requantize
 
-__all__ = ["evaluate", "CHUNK", "default_threads"]
+__all__ = ["evaluate", "CHUNK", "default_threads", "broadcast_inputs", "flat_view"]
 
 
 #: Elements per chunk: a few buffers of this many ``int64`` stay in the L2 cache.
 CHUNK = 1 << 16
 
 
-def _broadcast_inputs(cos_code, n_code, config, whole=True):
+def broadcast_inputs(cos_code, n_code, config, whole=True):
+    """``(cos, n, shape)``: the codes checked against their formats (``n`` from ``n_const``
+    when it is None) and their broadcast shape; shared by the model's evaluators."""
     cos = check_codes(cos_code, config.cos, "cos_code", whole=whole)
     if n_code is None:
         if config.n_const is None:
@@ -44,7 +46,7 @@ def n_code_is_small(codes):
     return np.ndim(codes) == 0 or np.size(codes) == 1
 
 
-def _flat(array, shape):
+def flat_view(array, shape):
     """``array`` broadcast to ``shape``, flattened; a single value becomes a stride-0 view."""
     if array.shape == shape:
         return np.ascontiguousarray(array).reshape(-1)
@@ -209,14 +211,14 @@ def evaluate(cos_code, n_code=None, config=None, *, threads=None):
         config = DatapathConfig()
     elif not isinstance(config, DatapathConfig):
         raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
-    cos, n, shape = _broadcast_inputs(cos_code, n_code, config, whole=False)
+    cos, n, shape = broadcast_inputs(cos_code, n_code, config, whole=False)
     size = int(np.prod(shape))
     result = np.empty(size, dtype=np.int64)
     if size == 0:
         return result.reshape(shape)
-    cos_flat = _flat(cos, shape)
+    cos_flat = flat_view(cos, shape)
     n_scalar = n.size == 1
-    n_flat = n.reshape(-1) if n_scalar else _flat(n, shape)
+    n_flat = n.reshape(-1) if n_scalar else flat_view(n, shape)
     fast = config.fits_int64 or _recip_split(config) is not None
     if threads is None:
         threads = default_threads()

@@ -11,7 +11,8 @@ import numpy as np
 
 from .fixed import FixedFormat
 
-__all__ = ["corner_cos_n", "uniform_cos_n", "random_cos_n", "exhaustive_cos_n_blocks"]
+__all__ = ["corner_cos_n", "uniform_cos_n", "random_cos_n", "exhaustive_cos_n_blocks",
+           "LIT_FRACTIONS"]
 
 
 def _check_count(count):
@@ -73,13 +74,23 @@ def uniform_cos_n(cos, n, count, seed=0, *, n_const=None):
     return cos_codes, n_codes
 
 
-def random_cos_n(cos, n, count, seed=0, *, exponent=16, n_const=None):
+#: The shares of :func:`random_cos_n`'s vectors in the lit region it accepts.
+LIT_FRACTIONS = (0.5, 0.75, 0.875)
+
+
+def random_cos_n(cos, n, count, seed=0, *, exponent=16, lit_fraction=0.5, n_const=None):
     """``count`` random vectors, most of them where the lobe is lit; reproducible from ``seed``.
 
-    An eighth of the cos codes are uniform over the whole format (most of them clamp), three
-    eighths uniform over [0, 1.0], and half fall where ``(1 - c) n < exponent`` (the lit
-    region of a lobe with ``g = exponent``). n codes are uniform over the format, or
-    ``n_const``.
+    A share ``lit_fraction`` of the cos codes fall where ``(1 - c) n < exponent`` (the lit
+    region of a lobe with ``g = exponent``; any positive bound of ``(1 - c) n`` can be
+    given), and of the others a quarter are uniform over the whole format (most of them clamp)
+    and three quarters uniform over [0, 1.0]. With the default one half: an eighth, three
+    eighths and a half. n codes are uniform over the format, or ``n_const``.
+
+    Parameters
+    ----------
+    lit_fraction : float
+        One of :data:`LIT_FRACTIONS`.
 
     Returns
     -------
@@ -88,18 +99,23 @@ def random_cos_n(cos, n, count, seed=0, *, exponent=16, n_const=None):
     """
     _check_formats(cos, n, n_const)
     count, seed = _check_count(count), _check_seed(seed)
+    if lit_fraction not in LIT_FRACTIONS:
+        raise ValueError(f"lit_fraction must be one of {LIT_FRACTIONS}, not {lit_fraction!r}")
+    if not exponent > 0:
+        raise ValueError(f"exponent must be > 0, not {exponent!r}")
+    kinds = round(4 / (1 - lit_fraction))
     rng = np.random.default_rng(seed)
     if n_const is not None:
         n_codes = np.full(count, n_const, dtype=np.int64)
     else:
         n_codes = rng.integers(0, n.max_code, size=count, endpoint=True)
     one = cos.one
-    kind = rng.integers(0, 8, size=count)
+    kind = rng.integers(0, kinds, size=count)
     anywhere = rng.integers(cos.min_code, cos.max_code, size=count, endpoint=True)
     unit = rng.integers(0, one, size=count, endpoint=True)
     # (1 - c) n < g  <=>  d < g / n: d uniform in [0, g 2**cos_frac / n].
     n_value = np.maximum(n.to_float(n_codes), n.lsb)
-    d_max = np.minimum(one, np.floor(exponent * one / n_value)).astype(np.int64)
+    d_max = np.minimum(one, np.floor(np.minimum(exponent / n_value, 1.0) * one)).astype(np.int64)
     lit = one - (rng.random(count) * (d_max + 1)).astype(np.int64).clip(0, one)
     cos_codes = np.where(kind == 0, anywhere, np.where(kind < 4, unit, lit))
     return cos_codes.astype(np.int64), n_codes.astype(np.int64)

@@ -82,11 +82,11 @@ def seed_exact(cos_code, n_code=None, config=None):
     ndarray of float64
         Real values (not codes).
     """
-    from .datapath import CHUNK, _broadcast_inputs, _flat
+    from .datapath import CHUNK, broadcast_inputs, flat_view
     config = DatapathConfig() if config is None else config
-    cos, n, shape = _broadcast_inputs(cos_code, n_code, config)
-    cos_flat = _flat(cos, shape)
-    n_flat = _flat(n, shape)
+    cos, n, shape = broadcast_inputs(cos_code, n_code, config)
+    cos_flat = flat_view(cos, shape)
+    n_flat = flat_view(n, shape)
     result = np.empty(cos_flat.size, dtype=np.float64)
     scale_c = 2.0 ** -config.cos.frac_bits
     scale_n = 2.0 ** -config.n.frac_bits

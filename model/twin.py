@@ -47,15 +47,15 @@ def evaluate_fxp(cos_code, n_code, config=None):
     ValueError
         If an intermediate of the configuration needs more than 53 bits.
     """
-    from .datapath import _broadcast_inputs, _flat
+    from .datapath import broadcast_inputs, flat_view
     config = DatapathConfig() if config is None else config
     if config.max_intermediate_bits > FXP_EXACT_BITS:
         raise ValueError(f"the fxpmath twin is exact only for intermediates of at most "
                          f"{FXP_EXACT_BITS} bits; this configuration needs "
                          f"{config.max_intermediate_bits}")
-    cos, n, shape = _broadcast_inputs(cos_code, n_code, config)
-    cos_flat = _flat(cos, shape).copy()
-    n_flat = _flat(n, shape).copy()
+    cos, n, shape = broadcast_inputs(cos_code, n_code, config)
+    cos_flat = flat_view(cos, shape).copy()
+    n_flat = flat_view(n, shape).copy()
 
     c = _fxp(None, config.cos)
     c.set_val(np.clip(cos_flat, 0, config.cos.one), raw=True)

@@ -10,7 +10,8 @@ from amaranth.sim import Simulator
 
 from fxshade.hdl.baselines import PipelinedDivider, PowUnit, SchlickUnit, schlick_latency
 from fxshade.hdl.export import verilog
-from fxshade.hdl.units import Pow, Schlick
+from fxshade.hdl.units import Lobe, Pow, Schlick
+from fxshade.sim.verify.stream import run_stream
 from fxshade.hdl.dsp import Multiplier, multiplier_latency
 from fxshade.hdl.lobe import LobeUnit
 from fxshade.model import DatapathConfig, FixedFormat, Rounding, Stage, evaluate
@@ -35,46 +36,24 @@ def corners(cos_fmt, n_fmt):
     return sorted((c, k) for c in cos for k in n if cos_fmt.holds(c) and n_fmt.holds(k))
 
 
-def stream_run(unit, samples, seed=0, gaps=0.3, stalls=0.3):
-    """Drive ``samples`` through ``unit`` with random gaps and backpressure.
+def stream_run(component, samples, seed=0, gaps=0.3, stalls=0.3):
+    """Drive ``samples`` through the component with random gaps and backpressure (the one
+    stream driver, :func:`fxshade.sim.verify.stream.run_stream`).
 
     Returns the outputs in order and, per output, the unstalled edges between the acceptance
     and the presentation of its sample.
     """
-    rng = random.Random(seed)
-    sim = Simulator(unit)
-    sim.add_clock(1e-6)
-    outputs, latencies = [], []
-
-    async def testbench(ctx):
-        sent, cycle, edges = 0, 0, 0
-        accepted = []   # unstalled-edge count at each acceptance
-        while len(outputs) < len(samples) and cycle < 40 * len(samples) + 200:
-            ready = rng.random() >= stalls
-            ctx.set(unit.output.ready, int(ready))
-            if sent < len(samples) and rng.random() >= gaps:
-                ctx.set(unit.input.valid, 1)
-                ctx.set(unit.input.payload.cos, samples[sent][0])
-                ctx.set(unit.input.payload.n, samples[sent][1])
-            else:
-                ctx.set(unit.input.valid, 0)
-            fire_in = ctx.get(unit.input.valid) and ctx.get(unit.input.ready)
-            fire_out = ctx.get(unit.output.valid) and ready
-            stalled = ctx.get(unit.output.valid) and not ready
-            if fire_out:
-                outputs.append(ctx.get(unit.output.payload))
-                latencies.append(edges - accepted[len(outputs) - 1])
-            await ctx.tick()
-            if not stalled:
-                edges += 1
-            if fire_in:
-                accepted.append(edges - 1)
-                sent += 1
-            cycle += 1
-
-    sim.add_testbench(testbench)
-    sim.run()
-    return outputs, latencies
+    if isinstance(component, SchlickUnit):
+        unit = Schlick(component.config, multiplier=component.target)
+    elif isinstance(component, PowUnit):
+        unit = Pow(component.config, multiplier=component.target)
+    else:
+        unit = Lobe(component.config)
+    inputs = {"cos": [c for c, _ in samples], "n": [k for _, k in samples]}
+    record = run_stream(unit, inputs, seed=seed, gaps=gaps, backpressure=stalls,
+                        component=component)
+    assert record.protocol_errors == []
+    return record.outputs.tolist(), record.latencies
 
 
 def check_unit(unit, evaluate_fn, config, samples, seed=0):

@@ -11,6 +11,8 @@ from hypothesis import assume, given, strategies as st
 
 from fxshade.hdl.constmul import csd_digits
 from fxshade.hdl.lobe import LobeUnit, latency
+from fxshade.hdl.units import Lobe
+from fxshade.sim.verify.stream import run_stream as drive
 from fxshade.model import (DatapathConfig, FixedFormat, Normalization, Pipeline, Stage,
                            evaluate)
 
@@ -117,7 +119,8 @@ def random_inputs(config, count, rng):
 
 def run_stream(config, samples, *, rng, gap_probability=0.0, stall_probability=0.0,
                extra_cycles=None, behavioural_dsp=False):
-    """Push ``samples`` through a :class:`LobeUnit` with random input gaps and output stalls.
+    """Push ``samples`` through a :class:`LobeUnit` with random input gaps and output stalls,
+    by the one stream driver (:func:`fxshade.sim.verify.stream.run_stream`).
 
     Returns
     -------
@@ -126,45 +129,16 @@ def run_stream(config, samples, *, rng, gap_probability=0.0, stall_probability=0
         cycles of each input and output transfer; ``"stalls"``: the cycles with a stalled
         output; ``"unit"``: the unit.
     """
-    unit = LobeUnit(config, behavioural_dsp=behavioural_dsp)
-    sim = Simulator(unit)
-    sim.add_clock(1e-6)
-    record = {"outputs": [], "accepted": [], "delivered": [], "stalls": [], "unit": unit}
-    budget = extra_cycles if extra_cycles is not None else \
-        int(len(samples) * 4 / max(1e-3, (1 - gap_probability) * (1 - stall_probability))) \
-        + 4 * unit.latency + 20
-    has_n = config.n_const is None
-
-    async def testbench(ctx):
-        pending = 0
-        cycle = 0
-        while cycle < budget and (pending < len(samples) or
-                                  len(record["outputs"]) < len(record["accepted"])):
-            offer = pending < len(samples) and (ctx.get(unit.input.valid) or
-                                                rng.random() >= gap_probability)
-            # Once valid is raised, it stays with its payload until the transfer.
-            ctx.set(unit.input.valid, int(offer))
-            if offer:
-                cos, n = samples[pending]
-                payload = {"cos": cos, "n": n} if has_n else {"cos": cos}
-                ctx.set(unit.input.payload, payload)
-            ready = int(rng.random() >= stall_probability)
-            ctx.set(unit.output.ready, ready)
-            if offer and ctx.get(unit.input.ready):
-                record["accepted"].append(cycle)
-                pending += 1
-            if ctx.get(unit.output.valid):
-                if ready:
-                    record["outputs"].append(ctx.get(unit.output.payload))
-                    record["delivered"].append(cycle)
-                else:
-                    record["stalls"].append(cycle)
-            await ctx.tick()
-            cycle += 1
-
-    sim.add_testbench(testbench)
-    sim.run()
-    return record
+    unit = Lobe(config)
+    inputs = {"cos": [c for c, _ in samples]}
+    if config.n_const is None:
+        inputs["n"] = [n for _, n in samples]
+    record = drive(unit, inputs, seed=int(rng.integers(1 << 31)), gaps=gap_probability,
+                   backpressure=stall_probability, behavioural_dsp=behavioural_dsp,
+                   max_cycles=extra_cycles)
+    assert record.protocol_errors == []
+    return {"outputs": record.outputs.tolist(), "accepted": record.accepted,
+            "delivered": record.delivered, "stalls": record.stalls, "unit": unit}
 
 
 def check_stream(config, samples, record):

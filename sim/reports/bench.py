@@ -10,7 +10,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from fxshade.model import DatapathConfig, evaluate
-from fxshade.model.datapath import default_threads
 from fxshade.model.twin import evaluate_fxp
 from fxshade.sim.verify.vectors import random_inputs
 

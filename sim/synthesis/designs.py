@@ -7,10 +7,10 @@ mapped as the configuration's ``pipeline.multiplier`` says) and a lone 18 x 18 m
 between fabric registers, the reference for Fmax.
 """
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 
 from fxshade.hdl.units import DESIGNS as UNIT_DESIGNS, design_unit, lyon_config
-from fxshade.model import DatapathConfig, FixedFormat
+from fxshade.model import DatapathConfig
 from fxshade.model.targets import LONE_MULTIPLIER_BITS, MULTIPLIER_MAPPINGS
 
 __all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "lobe_with_multiplier",

@@ -18,7 +18,6 @@ counts reported are those of a separate Yosys run of the bare unit.
 """
 
 import json
-import os
 import sys
 from dataclasses import dataclass, field, asdict
 from pathlib import Path

@@ -40,7 +40,8 @@ from fxshade.sim.tools.verilator import (VerilatorError, compiler_version, run_l
 
 __all__ = ["Build", "Mismatch", "CosimReport", "build_key", "build",
            "check_simulatable", "build_unit", "build_config", "n_code_spread", "random_vectors",
-           "cosim_exhaustive", "cosim_vectors", "cosim_random", "simulate"]
+           "cosim_exhaustive", "cosim_vectors", "cosim_random", "simulate", "check_vectors",
+           "compare_chunk", "expected_outputs"]
 
 
 #: Roles of the sidecar's ports that the harness drives or reads; ``in_n`` is optional.
@@ -476,9 +477,9 @@ def _parse_status(report, returncode, stderr):
                              f"{stderr.strip()}")
 
 
-def _compare(report, got, expected, inputs_at, max_report):
-    """Count the mismatches of one chunk; ``inputs_at(i)`` gives the ``(cos, n)`` codes of
-    the chunk's ``i``-th vector."""
+def compare_chunk(report, got, expected, inputs_at, max_report):
+    """Count the mismatches of one chunk into ``report`` (and keep the first
+    ``max_report``); ``inputs_at(i)`` gives the ``(cos, n)`` codes of its ``i``-th vector."""
     bad = np.flatnonzero(expected != got)
     for i in bad[:max(0, max_report - len(report.first_mismatches))]:
         cos_code, n_code = inputs_at(int(i))
@@ -505,7 +506,7 @@ def _resolve(unit, build_, model_unit, cache_dir):
     return unit, build_, model_unit
 
 
-def _expected(model_unit, cos, n, threads):
+def expected_outputs(model_unit, cos, n, threads=None):
     """The model's output codes for cos and n codes (n None without an n input)."""
     inputs = {"cos": cos} if n is None else {"cos": cos, "n": n}
     if model_unit.kind == "lobe":
@@ -605,7 +606,7 @@ def cosim_exhaustive(unit=None, *, n_codes=None, backpressure=0.0, gaps=0.0, see
                 expected = np.empty(rows * length, dtype=np.int64)
                 for row in range(rows):
                     n_row = None if n_const else n[first_row + row]
-                    expected[row * length:(row + 1) * length] = _expected(
+                    expected[row * length:(row + 1) * length] = expected_outputs(
                         model_unit, cos, None if n_row is None else np.full(length, n_row),
                         threads)
 
@@ -613,7 +614,7 @@ def cosim_exhaustive(unit=None, *, n_codes=None, backpressure=0.0, gaps=0.0, see
                     n_code = n_const_code if n_const else int(n[first_row + i // length])
                     return int(cos[i % length]), n_code
 
-                _compare(report, got[:len(expected)], expected, inputs_at, max_report)
+                compare_chunk(report, got[:len(expected)], expected, inputs_at, max_report)
         _parse_status(report, harness.returncode, harness.stderr)
         report.seconds = time.perf_counter() - start
     return report
@@ -624,15 +625,15 @@ def cosim_vectors(unit, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, 
     """Compare the outputs for given input vectors with the model.
 
     ``cos_codes`` and ``n_codes`` are one-dimensional arrays of codes of equal length;
-    ``n_codes`` is omitted when the unit has no n input (``n_const``). The other parameters are those of
-    :func:`cosim_exhaustive`.
+    ``n_codes`` is omitted when the unit has no n input (``n_const``). The other parameters
+    are those of :func:`cosim_exhaustive`.
 
     Returns
     -------
     CosimReport
     """
     unit, build_, model_unit = _resolve(unit, build, model_config, cache_dir)
-    cos, n = _check_vectors(unit, cos_codes, n_codes)
+    cos, n = check_vectors(unit, cos_codes, n_codes)
     report = CosimReport(expected_vectors=len(cos), build=build_)
     sizes = [min(CHUNK_VECTORS, len(cos) - i) for i in range(0, len(cos), CHUNK_VECTORS)]
     with tempfile.TemporaryDirectory(prefix="fxshade-cosim-") as tmp:
@@ -644,20 +645,22 @@ def cosim_vectors(unit, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, 
             for got in harness.chunks():
                 stop = first + len(got)
                 n_chunk = None if n is None else n[first:stop]
-                expected = _expected(model_unit, cos[first:stop], n_chunk, threads)
+                expected = expected_outputs(model_unit, cos[first:stop], n_chunk, threads)
 
                 def inputs_at(i, first=first):
                     n_code = getattr(unit, "n_const", None) if n is None else int(n[first + i])
                     return int(cos[first + i]), n_code
 
-                _compare(report, got, expected, inputs_at, max_report)
+                compare_chunk(report, got, expected, inputs_at, max_report)
                 first = stop
         _parse_status(report, harness.returncode, harness.stderr)
         report.seconds = time.perf_counter() - start
     return report
 
 
-def _check_vectors(unit, cos_codes, n_codes):
+def check_vectors(unit, cos_codes, n_codes):
+    """``(cos, n)`` input codes of ``unit`` checked against its formats (``n`` None without an
+    n input); raises ValueError naming the argument."""
     from fxshade.model import check_codes
     unit = as_unit(unit)
     formats = unit.input_formats
@@ -723,7 +726,7 @@ def simulate(build, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, seed
     report : CosimReport
         Cycles, latency and protocol error of the run (``vectors`` is the outputs' count).
     """
-    cos, n = _check_vectors(build.unit, cos_codes, n_codes)
+    cos, n = check_vectors(build.unit, cos_codes, n_codes)
     report = CosimReport(expected_vectors=len(cos), build=build)
     with tempfile.TemporaryDirectory(prefix="fxshade-cosim-") as tmp:
         out = Path(tmp) / "y.bin"

@@ -2,7 +2,7 @@
 
 A generated Verilog test bench reads the input vectors from hex files, drives the unit's
 streams with optional random backpressure and input gaps, checks that a stalled output holds,
-and writes the output codes, which are compared with :func:`fxshade.model.evaluate`. Icarus is
+and writes the output codes, which are compared with the unit's model. Icarus is
 an event-driven simulator, thousands of times slower than Verilator: it is a second opinion on
 the Verilog for some thousands of vectors, not an exhaustive check.
 """
@@ -15,10 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fxshade.model import DatapathConfig, evaluate
+from fxshade.hdl.units import unit_from_sidecar
+from fxshade.model.errors import FxshadeError, ToolError
 
 from fxshade.sim.verify.vectors import hex_lines
-from fxshade.sim.verify.cosim import CosimReport, _check_vectors, _compare
+from fxshade.sim.verify.cosim import CosimReport, check_vectors, compare_chunk, expected_outputs
 
 __all__ = ["icarus_available", "testbench", "simulate_icarus", "cosim_icarus"]
 
@@ -136,13 +137,12 @@ def simulate_icarus(verilog_text, sidecar, cos_codes, n_codes=None, *, backpress
 
     Raises
     ------
-    RuntimeError
+    fxshade.model.errors.ToolError
         If Icarus is not on PATH, or fails to compile or run the design.
     """
     if not icarus_available():
-        raise RuntimeError("Icarus Verilog (iverilog and vvp) is not on PATH")
-    config = DatapathConfig.from_dict(sidecar["config"])
-    cos, n = _check_vectors(config, cos_codes, n_codes)
+        raise ToolError("iverilog", "Icarus Verilog (iverilog and vvp) is not on PATH")
+    cos, n = check_vectors(unit_from_sidecar(sidecar), cos_codes, n_codes)
     report = CosimReport(expected_vectors=len(cos))
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="fxshade-icarus-") as tmp:
@@ -158,8 +158,8 @@ def simulate_icarus(verilog_text, sidecar, cos_codes, n_codes=None, *, backpress
             result = subprocess.run(command, cwd=folder, capture_output=True, text=True,
                                     check=False)
             if result.returncode != 0:
-                raise RuntimeError(f"{command[0]} failed with status {result.returncode}:\n"
-                                   f"{result.stdout}{result.stderr}")
+                raise ToolError(command[0], f"failed with status {result.returncode}:\n"
+                                f"{result.stdout}{result.stderr}")
         for line in result.stdout.splitlines():
             if line.startswith("protocol: "):
                 report.protocol_error = line[len("protocol: "):]
@@ -169,14 +169,14 @@ def simulate_icarus(verilog_text, sidecar, cos_codes, n_codes=None, *, backpress
     try:
         outputs = np.array([int(word, 16) for word in text], dtype=np.int64)
     except ValueError:
-        raise RuntimeError(f"Icarus wrote an undefined output (x or z) among {text[:10]}") \
+        raise FxshadeError(f"Icarus wrote an undefined output (x or z) among {text[:10]}") \
             from None
     report.vectors = len(outputs)
     report.seconds = time.perf_counter() - start
     return outputs, report
 
 
-def cosim_icarus(config, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, seed=1,
+def cosim_icarus(unit, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, seed=1,
                  model_config=None, max_report=10):
     """Compare the outputs of the emitted Verilog, run in Icarus, with the model.
 
@@ -186,18 +186,19 @@ def cosim_icarus(config, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0,
     -------
     CosimReport
     """
-    from fxshade.hdl.export import verilog
-    text, sidecar = verilog(config)
-    model_config = config if model_config is None else model_config
-    cos, n = _check_vectors(config, cos_codes, n_codes)
+    from fxshade.hdl.export import as_unit, verilog
+    unit = as_unit(unit)
+    text, sidecar = verilog(unit)
+    model_unit = unit if model_config is None else as_unit(model_config)
+    cos, n = check_vectors(unit, cos_codes, n_codes)
     outputs, report = simulate_icarus(text, sidecar, cos, n, backpressure=backpressure,
                                       gaps=gaps, seed=seed)
     checked = len(outputs)
     report.vectors = 0
-    expected = evaluate(cos[:checked], None if n is None else n[:checked], model_config)
+    expected = expected_outputs(model_unit, cos[:checked], None if n is None else n[:checked])
 
     def inputs_at(i):
-        return int(cos[i]), config.n_const if n is None else int(n[i])
+        return int(cos[i]), getattr(unit, "n_const", None) if n is None else int(n[i])
 
-    _compare(report, outputs, expected, inputs_at, max_report)
+    compare_chunk(report, outputs, expected, inputs_at, max_report)
     return report

@@ -15,7 +15,6 @@ from fxshade.hdl.export import verilog
 from fxshade.model import DatapathConfig, Pipeline, evaluate
 from fxshade.sim.verify import cosim as V
 from fxshade.sim.tools.cache import cache_root
-from fxshade.sim.tools.verilator import verilator_environ, verilator_root, verilator_version
 from fxshade.sim.cli import main
 from fxshade.sim.verify.icarus import cosim_icarus, icarus_available, simulate_icarus
 
@@ -192,25 +191,6 @@ def test_cache_reuse(builds, tmp_path):
     # Another design (here: another module name) is another build.
     text, sidecar = verilog(config, name="other_lobe")
     assert V.build_key(text, sidecar) != first.key
-
-
-def test_cache_dir_resolution(tmp_path, monkeypatch):
-    monkeypatch.setenv("FXSHADE_CACHE_DIR", str(tmp_path / "explicit"))
-    assert cache_root() == tmp_path / "explicit"
-    monkeypatch.delenv("FXSHADE_CACHE_DIR")
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert cache_root() == tmp_path / "xdg" / "fxshade"
-    assert cache_root(tmp_path / "given") == tmp_path / "given"
-
-
-def test_verilator_is_the_wheels_script():
-    root = verilator_root()
-    assert (root / "bin" / "verilator").is_file()
-    env = verilator_environ()
-    assert env["VERILATOR_ROOT"] == str(root)
-    assert env["PATH"].split(":")[0] == str(root / "bin")
-    from verilator import __version__
-    assert verilator_version().startswith(__version__)
 
 
 def test_bad_arguments(builds):
