@@ -239,6 +239,23 @@ def test_synth_command_yosys_only(capsys, tmp_path):
     assert (tmp_path / "yosys.log").exists()
 
 
+def test_synth_and_verilog_take_the_same_flags_and_describe_the_same_unit(capsys, tmp_path):
+    """synth's --json carries the sidecar that fxshade verilog writes with the same flags."""
+    from fxshade.sim.cli import main
+    flags = [*SMALL_FLAGS, "--multiplier", "ecp5", "--split-adders", "--registers", "every"]
+    assert main(["synth", "--target", "ecp5", *flags, "--no-pnr", "--json",
+                 "--workdir", str(tmp_path / "work")]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert main(["verilog", *flags, "--name", "fxshade_lobe", "-o",
+                 str(tmp_path / "lobe.v")]) == 0
+    sidecar = json.loads((tmp_path / "lobe.json").read_text())
+    sidecar.pop("max_error_ulp")
+    assert data["unit"] == sidecar
+    assert sidecar["config"]["pipeline"]["multiplier"] == "ecp5"
+    assert sidecar["config"]["pipeline"]["split_adders"] is True
+    assert data["dsps"] >= 1 and data["latency_cycles"] == sidecar["latency_cycles"]
+
+
 def test_compare_command_without_synthesis(capsys, tmp_path):
     from fxshade.sim.cli import main
     assert main(["compare", *SMALL_FLAGS, "--no-synth", "--designs", "lobe", "schlick",

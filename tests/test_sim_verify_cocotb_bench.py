@@ -29,6 +29,17 @@ def test_bench_constant_n_single_stage():
     assert result.tests == BENCH_TESTS
 
 
+@pytest.mark.parametrize("design", ["schlick", "pow"])
+def test_bench_runs_the_baselines(design):
+    """The bench takes any unit of the cos-and-n family: its ports, latency and model."""
+    from fxshade.hdl.units import design_unit
+    unit = design_unit(design, DatapathConfig.from_widths(cos_frac=8, n_bits=5,
+                                                          internal_frac=10, out_frac=8))
+    result = run_bench(unit, vectors=400, seed=4, backpressure=0.3, gaps=0.2)
+    assert result.ok, result.summary()
+    assert result.tests == BENCH_TESTS
+
+
 def test_bench_detects_mismatches():
     """Against a different model every test fails, naming the input and both outputs: the
     results file is read, although cocotb's runner returns normally."""

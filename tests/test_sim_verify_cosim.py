@@ -232,6 +232,35 @@ def test_cli(builds, capsys, tmp_path):
     assert "--count must be at least 1" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("design", ["lobe", "schlick"])
+def test_cli_takes_a_sidecar_as_config(design, capsys, tmp_path):
+    """A sidecar of fxshade verilog is a --config: its unit is co-simulated."""
+    small = ["--cos-frac", "8", "--n-bits", "5", "--internal-frac", "10", "--out-frac", "8"]
+    assert main(["verilog", "--design", design, *small, "-o", str(tmp_path / "unit.v")]) == 0
+    capsys.readouterr()
+    assert main(["cosim", "--count", "5000", "--backpressure", "0.2", "--config",
+                 str(tmp_path / "unit.json")]) == 0
+    out = capsys.readouterr().out
+    assert "vectors checked: 5000 of 5000" in out and "PASS" in out
+    expected = "Schlick" if design == "schlick" else "lobe unit"
+    assert expected in out
+    if design == "schlick":
+        # A baseline's formats are fixed by its sidecar: width flags do not apply.
+        assert main(["cosim", "--count", "10", "--config", str(tmp_path / "unit.json"),
+                     "--out-frac", "6"]) == 2
+        assert "--out-frac does not apply" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("design", ["schlick", "pow", "lyon8", "lyon32"])
+def test_cli_cosimulates_every_design(design, capsys):
+    small = ["--cos-frac", "8", "--n-bits", "5", "--internal-frac", "10", "--out-frac", "8"]
+    mode = ["--exhaustive"] if design.startswith("lyon") else ["--count", "20000"]
+    assert main(["cosim", "--design", design, *small, *mode, "--backpressure", "0.25",
+                 "--gaps", "0.1"]) == 0
+    out = capsys.readouterr().out
+    assert "mismatches: 0" in out and "PASS" in out
+
+
 @pytest.mark.slow
 def test_exhaustive_default_benchmark(capsys):
     """The benchmark: every cos code times every n code (2**28 vectors) of the default

@@ -110,14 +110,15 @@ def _cocotb_version():
     return cocotb.__version__
 
 
-def run_bench(config=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, testcase=None,
+def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, testcase=None,
               model_config=None, cache_dir=None, keep=None):
-    """Run the cocotb protocol bench on the Verilog emitted for ``config``.
+    """Run the cocotb protocol bench on the Verilog emitted for ``unit``.
 
     Parameters
     ----------
-    config : DatapathConfig, optional
-        Default ``DatapathConfig()``.
+    unit : Unit or DatapathConfig, optional
+        Any unit with the inputs cos (and n) and the output y; a configuration stands for its
+        lobe; default: the default lobe.
     vectors : int
         Random vectors per test, in addition to the corner vectors; at least 1.
     seed : int
@@ -127,8 +128,8 @@ def run_bench(config=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, 
         cycle (the ``full_rate`` test uses 0 for both).
     testcase : str, optional
         Run only this test of :data:`TEST_MODULE`.
-    model_config : DatapathConfig, optional
-        The configuration of the model the outputs are compared with; default ``config``.
+    model_config : Unit or DatapathConfig, optional
+        The model the outputs are compared with; default ``unit``.
         Another one (with the same input formats) shows that the bench detects mismatches.
     cache_dir : path-like, optional
         See :func:`fxshade.sim.tools.cache.cache_root`.
@@ -140,29 +141,21 @@ def run_bench(config=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, 
     BenchResult
     """
     from cocotb_tools.runner import get_runner
-    from fxshade.hdl.export import verilog
+    from fxshade.hdl.export import as_unit, verilog
 
-    if config is None:
-        config = DatapathConfig()
-    elif not isinstance(config, DatapathConfig):
-        raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
-    check_simulatable(config)
+    unit = as_unit(unit)
+    check_simulatable(unit)
     if isinstance(vectors, bool) or not isinstance(vectors, int) or vectors < 1:
         raise ValueError(f"vectors must be an int >= 1, not {vectors!r}")
     for name, value in (("backpressure", backpressure), ("gaps", gaps)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < 1:
             raise ValueError(f"{name} must be a probability in [0, 1), not {value!r}")
-    if model_config is None:
-        model_config = config
-    elif not isinstance(model_config, DatapathConfig):
-        raise TypeError(f"model_config must be a DatapathConfig, "
-                        f"not {type(model_config).__name__}")
-    elif (model_config.cos, model_config.n, model_config.n_const) != \
-            (config.cos, config.n, config.n_const):
+    model_unit = unit if model_config is None else as_unit(model_config)
+    if model_unit.input_formats != unit.input_formats:
         raise ValueError("model_config must have the cos and n formats and the n_const of "
-                         "config, so that the same inputs apply to both")
+                         "the unit, so that the same inputs apply to both")
     start = time.perf_counter()
-    text, sidecar = verilog(config)
+    text, sidecar = verilog(unit)
     top = sidecar["top"]
     material = json.dumps({"verilog": text, "sidecar": sidecar, "cocotb": _cocotb_version(),
                            "verilator": verilator_version(), "args": BUILD_ARGS,
@@ -204,8 +197,8 @@ def run_bench(config=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, 
             sidecar_path = test_dir / "sidecar.json"
             sidecar_path.write_text(json.dumps(sidecar, indent=2, sort_keys=True))
             results_xml = (test_dir / "results.xml").resolve()
-            model_path = test_dir / "model_config.json"
-            model_config.save(model_path)
+            model_path = test_dir / "model_unit.json"
+            model_path.write_text(json.dumps(model_unit.to_dict(), sort_keys=True))
             extra_env = {"FXSHADE_COCOTB_SIDECAR": str(sidecar_path),
                          "FXSHADE_COCOTB_MODEL_CONFIG": str(model_path),
                          "FXSHADE_COCOTB_VECTORS": str(vectors),

@@ -33,7 +33,7 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, ReadOnly
 
-from fxshade.model import DatapathConfig, evaluate
+from fxshade.hdl.units import unit_from_dict, unit_from_sidecar
 
 
 def _parameters():
@@ -45,22 +45,16 @@ def _parameters():
             float(os.environ.get("FXSHADE_COCOTB_GAPS", "0.2")))
 
 
-def _vectors(config, count, rng):
-    """Corner vectors, then ``count`` random ones over the whole input space."""
-    cos_fmt, n_fmt = config.cos, config.n
-    one = cos_fmt.one
-    corner_cos = [one, 0, -1, -one, cos_fmt.min_code, cos_fmt.max_code, one - 1, 1, one // 2]
-    if config.n_const is not None:
-        corner_n = [config.n_const]
+def _vectors(unit, count, seed):
+    """The unit's corner vectors, then ``count`` of its random ones (most where the output is
+    not zero), as ``(cos, n)``; ``n`` repeats ``n_const`` when n is not an input."""
+    corner, rand = unit.corner_inputs(), unit.random_inputs(count, seed)
+    cos = np.concatenate([corner["cos"], rand["cos"]])
+    if "n" in corner:
+        n = np.concatenate([corner["n"], rand["n"]])
     else:
-        corner_n = [0, 1, n_fmt.max_code, n_fmt.max_code // 2]
-    cos = [c for c in corner_cos for _ in corner_n]
-    n = [m for _ in corner_cos for m in corner_n]
-    for _ in range(count):
-        cos.append(rng.randint(cos_fmt.min_code, cos_fmt.max_code))
-        n.append(config.n_const if config.n_const is not None
-                 else rng.randint(n_fmt.min_code, n_fmt.max_code))
-    return np.array(cos, dtype=np.int64), np.array(n, dtype=np.int64)
+        n = np.full(len(cos), unit.n_const, dtype=np.int64)
+    return cos, n
 
 
 class StreamBench:
@@ -73,12 +67,15 @@ class StreamBench:
     def __init__(self, dut, sidecar, cos, n, rng, backpressure, gaps):
         self.ports = {role: getattr(dut, port["name"]) for role, port in sidecar["ports"].items()}
         self.latency = sidecar["latency_cycles"]
-        self.config = DatapathConfig.from_dict(sidecar["config"])
+        self.unit = unit_from_sidecar(sidecar)
         model_path = os.environ.get("FXSHADE_COCOTB_MODEL_CONFIG")
-        model_config = DatapathConfig.load(model_path) if model_path else self.config
+        model_unit = self.unit
+        if model_path:
+            with open(model_path, encoding="utf-8") as file:
+                model_unit = unit_from_dict(json.load(file))
         self.cos, self.n = cos, n
-        self.expected = evaluate(cos, None if self.config.n_const is not None else n,
-                                 model_config)
+        inputs = {"cos": cos} if "n" not in self.unit.input_formats else {"cos": cos, "n": n}
+        self.expected = model_unit.evaluate(inputs)["y"]
         self.rng, self.backpressure, self.gaps = rng, backpressure, gaps
         self.next = 0              # index of the next vector to offer
         self.pending = False       # a vector is offered and not yet taken
@@ -171,8 +168,7 @@ class StreamBench:
 def _bench(dut, *, backpressure=None, gaps=None):
     sidecar, count, seed, default_backpressure, default_gaps = _parameters()
     rng = random.Random(seed)
-    config = DatapathConfig.from_dict(sidecar["config"])
-    cos, n = _vectors(config, count, rng)
+    cos, n = _vectors(unit_from_sidecar(sidecar), count, seed)
     return StreamBench(dut, sidecar, cos, n, rng,
                        default_backpressure if backpressure is None else backpressure,
                        default_gaps if gaps is None else gaps)
