@@ -23,9 +23,10 @@ from fxshade.model.energy import LOBES, energy_findings, quadrature_error, refle
 from fxshade.model.metrics import APPROXIMATIONS, approximation_error, quantization_error
 from fxshade.model.errors import ToolError
 from fxshade.sim.files import atomic_write, check_output_folder, make_folders
+from fxshade.sim.progress import progress_bar
 from fxshade.sim.reports import render
 from fxshade.sim.reports.sweep import (COS_FRAC_RANGE, ENERGY_EXPONENTS, ENERGY_INCIDENCES,
-                    INTERNAL_FRAC_RANGE, SWEEP_EXPONENTS, Progress, axis_points, grid_points,
+                    INTERNAL_FRAC_RANGE, SWEEP_EXPONENTS, axis_points, grid_points,
                     run_sweep)
 
 __all__ = ["ReportPlan", "compute_tables", "build_report", "RENDER_EXPONENTS"]
@@ -137,9 +138,13 @@ def _lobe_rows(config):
     return rows
 
 
-def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None):
+def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None, *, bar=None):
     """Every number of the report, as JSON-ready tables; the sweep's points run on ``jobs``
     worker processes (default: the machine's cores; the tables do not depend on it).
+
+    ``progress`` shows the stages and the sweep's points on stderr
+    (:func:`~fxshade.sim.progress.progress_bar`); ``bar``, a bar of the caller's with four
+    steps left, takes the stages instead of a bar of their own.
 
     Returns
     -------
@@ -153,23 +158,34 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None):
                          f"configuration has n format {config.n} (up to {config.n.max_value:g})"
                          + (f" and n_const = {config.n_const}" if config.n_const is not None
                             else ""))
-    bar = Progress(4, "report", enabled=progress)
-    tables = {"config": config.to_dict(), "quick": plan.quick, "grid": plan.grid}
-    tables["quantization"] = quantization_error(config).to_dict()
-    tables["approximation"] = _approximation_rows(config, plan.metric_exponents(),
-                                                  plan.metric_cos_codes())
-    bar.step("error")
-    tables["energy_findings"] = energy_findings(plan.energy_exponents(),
-                                                plan.energy_incidences())
-    tables["energy"] = _energy_rows(plan.energy_table_exponents(), _ENERGY_INCIDENCES, config)
-    tables["quadrature"] = _convergence_rows()
-    bar.step("energy")
-    tables["lobes"] = _lobe_rows(config)
-    tables["opcounts"] = [{"formula": name, **count.to_dict()}
-                          for name, count in OPERATION_COUNTS.items()]
-    bar.step("lobes")
-    tables["sweep"] = run_sweep(plan.sweep_points(), progress=progress, jobs=jobs)
-    bar.step("sweep")
+    own = bar is None
+    if own:
+        bar = progress_bar(4, "fxshade report", unit="stage", enabled=progress)
+    try:
+        bar.set_postfix_str("error")
+        tables = {"config": config.to_dict(), "quick": plan.quick, "grid": plan.grid}
+        tables["quantization"] = quantization_error(config).to_dict()
+        tables["approximation"] = _approximation_rows(config, plan.metric_exponents(),
+                                                      plan.metric_cos_codes())
+        bar.update()
+        bar.set_postfix_str("energy")
+        tables["energy_findings"] = energy_findings(plan.energy_exponents(),
+                                                    plan.energy_incidences())
+        tables["energy"] = _energy_rows(plan.energy_table_exponents(), _ENERGY_INCIDENCES,
+                                        config)
+        tables["quadrature"] = _convergence_rows()
+        bar.update()
+        bar.set_postfix_str("lobes")
+        tables["lobes"] = _lobe_rows(config)
+        tables["opcounts"] = [{"formula": name, **count.to_dict()}
+                              for name, count in OPERATION_COUNTS.items()]
+        bar.update()
+        bar.set_postfix_str("sweep")
+        tables["sweep"] = run_sweep(plan.sweep_points(), progress=progress, jobs=jobs)
+        bar.update()
+    finally:
+        if own:
+            bar.close()
     return tables
 
 
@@ -571,9 +587,12 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True, jobs
     config = DatapathConfig() if config is None else config
     check_output_folder(out_dir, "--output")  # before minutes of computation
     pyplot()
-    tables = compute_tables(plan, config, progress, jobs)
-    with make_folders(out_dir), make_folders(os.path.join(out_dir, "plots")) as plots:
-        _write_report(out_dir, plots, tables, plan, config)
+    with progress_bar(5, "fxshade report", unit="stage", enabled=progress) as bar:
+        tables = compute_tables(plan, config, progress, jobs, bar=bar)
+        bar.set_postfix_str("plots, renders and files")
+        with make_folders(out_dir), make_folders(os.path.join(out_dir, "plots")) as plots:
+            _write_report(out_dir, plots, tables, plan, config)
+        bar.update()
     return tables
 
 

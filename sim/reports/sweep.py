@@ -15,8 +15,6 @@ configuration is :meth:`DatapathConfig.from_widths` of those with the output fix
 Points share nothing but caches, so a pool can map :func:`sweep_point` over them.
 """
 
-import sys
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +25,7 @@ from fxshade.model.metrics import approximation_error, quantization_error
 
 __all__ = ["SweepPoint", "sweep_point", "run_sweep", "axis_points", "grid_points",
            "SWEEP_EXPONENTS", "ENERGY_EXPONENTS", "ENERGY_INCIDENCES", "COS_FRAC_RANGE",
-           "INTERNAL_FRAC_RANGE", "Progress"]
+           "INTERNAL_FRAC_RANGE"]
 
 
 COS_FRAC_RANGE = range(8, 25)
@@ -137,36 +135,20 @@ def grid_points(cos_fracs=COS_FRAC_RANGE, internal_fracs=INTERNAL_FRAC_RANGE,
             for w in internal_fracs]
 
 
-class Progress:
-    """A one-line progress bar on a stream (stderr by default); silent when disabled."""
-
-    def __init__(self, total, label, stream=None, enabled=True, width=30):
-        self.total, self.label, self.width = total, label, width
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = enabled
-        self.done = 0
-        self.start = time.monotonic()
-
-    def step(self, detail=""):
-        self.done += 1
-        if not self.enabled:
-            return
-        filled = self.width * self.done // max(1, self.total)
-        elapsed = time.monotonic() - self.start
-        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] "
-                          f"{self.done}/{self.total} {elapsed:5.1f}s {detail:<24}")
-        if self.done == self.total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
 def run_sweep(points, *, progress=True, jobs=None):
-    """:func:`sweep_point` of every point, in order, with a progress bar on stderr.
+    """:func:`sweep_point` of every point, in order, with progress on stderr.
 
     ``jobs`` worker processes (default: the machine's cores) share the points; the rows do
-    not depend on their number.
+    not depend on their number. ``progress``: a bar on a terminal, a start and an end line
+    otherwise (:func:`~fxshade.sim.progress.progress_bar`); False shows nothing.
     """
     from fxshade.sim.parallel import map_points
-    bar = Progress(len(points), "sweep", enabled=progress)
-    return map_points(sweep_point, points, jobs, on_result=lambda point, row: bar.step(
-        f"cos {point.cos_frac} int {point.internal_frac} {point.rounding}"))
+    from fxshade.sim.progress import progress_bar
+    points = list(points)
+    with progress_bar(len(points), "fxshade report: sweep", unit="point",
+                      enabled=progress) as bar:
+        def step(point, row):
+            bar.set_postfix_str(f"cos {point.cos_frac} int {point.internal_frac} "
+                                f"{point.rounding}", refresh=False)
+            bar.update()
+        return map_points(sweep_point, points, jobs, on_result=step)
