@@ -2,12 +2,15 @@
 
 import json
 import os
+import sys
 
 from fxshade.model import DatapathConfig, NormKind
 from fxshade.model.sizing import SizingGoal, design
 from fxshade.model.targets import TARGETS
 from fxshade.sim.files import atomic_write, check_not_inputs, check_output_file
 from fxshade.sim.parallel import map_points
+from fxshade.sim.progress import callback, progress_bar
+from fxshade.sim.tools.yowasp import note_first_yosys
 
 HELP = ("search the internal widths and rounding for the cheapest configuration within an "
         "error target, proven over every input")
@@ -33,7 +36,8 @@ def add_arguments(parser):
     parser.add_argument("--norm", choices=[k.value for k in NormKind if k is not NormKind.CUSTOM],
                         help="normalization (n + A)/B (default none)")
     parser.add_argument("--target", choices=tuple(TARGETS),
-                        help="count DSP blocks first (18x18, 16x16 or 25x18 multipliers)")
+                        help="count DSP blocks first, at the unsigned operand widths of each "
+                             "family's block: " + _dsp_widths_text())
     parser.add_argument("--synth", type=int, default=0, metavar="K",
                         help="with --target: synthesize the K cheapest proven candidates with "
                              "Yosys and keep the one with the fewest DSPs, then LUTs + FFs "
@@ -46,14 +50,29 @@ def add_arguments(parser):
     parser.add_argument("--table", action="store_true",
                         help="print the cheapest configuration for every output width from "
                              "--from to --to")
-    parser.add_argument("--from", dest="first", type=int, default=8, metavar="F")
-    parser.add_argument("--to", dest="last", type=int, default=24, metavar="F")
+    parser.add_argument("--from", dest="first", type=int, default=8, metavar="F",
+                        help="--table: the narrowest output, in fraction bits (default 8)")
+    parser.add_argument("--to", dest="last", type=int, default=24, metavar="F",
+                        help="--table: the widest output, in fraction bits (default 24; each "
+                             "width takes seconds to minutes)")
     parser.add_argument("--jobs", type=int, metavar="N",
                         help="worker processes for --table (default: the machine's cores)")
-    parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument("--json", action="store_true",
+                        help="print the result as JSON, for scripts (cost_terms names the "
+                             "entries of cost)")
     parser.add_argument("-o", "--output", metavar="CONFIG.json",
                         help="write the configuration (not with --table); missing folders "
                              "are created")
+
+
+def _dsp_widths_text():
+    """``ecp5 18x18 (MULT18X18D), ...``, from the target descriptions."""
+    return ", ".join(f"{name} {t.dsp_widths[0]}x{t.dsp_widths[1]} ({t.dsp_block})"
+                     for name, t in TARGETS.items())
+
+
+def _quiet(message):
+    """Tool messages of the synthesis runs in --table's worker processes: not shown."""
 
 
 def _fixed_part(args):
@@ -86,20 +105,91 @@ def _goal(args, out_frac):
                       max_guard=args.max_guard)
 
 
-def _solve(goal, synth, workdir):
-    """The proven winner as a dict; with ``synth`` candidates, chosen by synthesized cost."""
+def _solve(goal, synth, workdir, bar=None):
+    """The proven winner as a dict; with ``synth`` candidates, chosen by synthesized cost.
+
+    ``bar(count)``, if given, makes the progress bar of the ``count`` synthesis runs; without
+    it (in --table's workers) they run silently.
+    """
     if not synth:
-        return design(goal).to_dict()
+        return _with_cost_terms(design(goal).to_dict())
     from fxshade.sim.synthesis.choose import choose_by_synthesis
-    choice = choose_by_synthesis(design(goal, alternatives=synth), goal.target,
-                                 os.path.join(workdir, f"out{goal.out_frac}"))
-    row = choice.result.to_dict()
+    searched = design(goal, alternatives=synth)
+    folder = os.path.join(workdir, f"out{goal.out_frac}")
+    if bar is None:
+        choice = choose_by_synthesis(searched, goal.target, folder, progress=_quiet)
+    else:
+        with bar(1 + len(searched.alternatives)) as shown:
+            choice = choose_by_synthesis(
+                searched, goal.target, folder, step=callback(shown),
+                progress=lambda message: shown.set_postfix_str(
+                    " ".join(message.split()[:2])))
+    row = _with_cost_terms(choice.result.to_dict())
     row["resources"] = choice.resources
     row["synthesized_candidates"] = [
         {"square_fracs": [s.fmt.frac_bits for s in result.config.squares],
          "t_frac": result.config.t.fmt.frac_bits, "resources": resources}
         for result, resources in choice.tried]
     return row, choice.result.config
+
+
+#: What each entry of :func:`fxshade.model.sizing.cost` counts, in order (DSP blocks first
+#: with a target).
+COST_TERMS = ("multiplier input bits", "bits of the re-quantized stages (t and the "
+              "squarings)", "round-to-nearest adders")
+
+
+def _with_cost_terms(row):
+    row["cost_terms"] = (["DSP blocks"] if row["target"] else []) + list(COST_TERMS)
+    return row
+
+
+def _cost_text(row):
+    """``6 DSP blocks (ecp5 MULT18X18D), 155 multiplier input bits, ...``"""
+    cost = list(row["cost"])
+    parts = []
+    if row["target"]:
+        parts.append(f"{cost.pop(0)} DSP blocks ({row['target']} "
+                     f"{TARGETS[row['target']].dsp_block})")
+    bits, stage_bits, adders = cost
+    parts += [f"{bits} multiplier input bits", f"{stage_bits} bits in the re-quantized "
+              f"stages (t and the squarings)", f"{adders} round-to-nearest adders"]
+    return ", ".join(parts)
+
+
+_ROUNDING_WORDS = {"nearest": "rounded to nearest", "truncate": "truncated"}
+
+
+def _print_summary(row):
+    """The result of one search, every number said with what it is."""
+    fracs = ", ".join(map(str, row["square_fracs"]))
+    roundings = row["roundings"]
+    over = "every input" if row.get("exhaustive", True) else "the inputs enumerated"
+    print(f"output: {row['out_frac']} fraction bits, every output within "
+          f"{row['max_error_ulp']:g} ulp (output LSB) of the exact function")
+    print(f"proven max error: {row['proven_max_error_ulp']:.6f} ulp, measured over {over} "
+          f"(the analytic bound said {row['analytic_bound_ulp']:.3f} ulp)")
+    print(f"t = 1 - (1 - cos) n/16: {row['t_frac']} fraction bits, "
+          f"{_ROUNDING_WORDS[roundings['t']]}")
+    print(f"squarings: {fracs} fraction bits, {_ROUNDING_WORDS[roundings['squares']]}; "
+          f"output {_ROUNDING_WORDS[roundings['out']]}")
+    print(f"multipliers (operand bits a x b, one per multiplication of two variables): "
+          f"{' '.join(row['multipliers'])}")
+    print(f"cost: {_cost_text(row)}")
+    print(f"search: {row['searched']} candidate configurations; {row['pruned_by_bound']} "
+          f"dearer than one the analytic bound proves, {row['rejected_by_witness']} "
+          f"over the target on a few witness inputs, {row['enumerated']} checked over "
+          f"every input")
+    if "resources" in row:
+        print(f"synthesized: {_resources_text(row['resources'])}")
+    for tried in row.get("synthesized_candidates", []):
+        print(f"  candidate t {tried['t_frac']} fraction bits, squarings "
+              f"{', '.join(map(str, tried['square_fracs']))}: "
+              f"{_resources_text(tried['resources'])}")
+
+
+def _resources_text(r):
+    return f"{r['dsps']} DSP blocks, {r['luts']} LUTs, {r['carry']} carry cells, {r['ffs']} FFs"
 
 
 def _row(point):
@@ -111,6 +201,16 @@ def _row(point):
 def _print_table(rows):
     header = ("out_frac", "proven ulp", "t", "squarings", "rounding t/sq/out", "multipliers",
               "cost", "LUT/carry/FF/DSP")
+    costs = (["DSP blocks"] if rows and rows[0]["target"] else []) + list(COST_TERMS)
+    legend = ["proven ulp: the largest error over every input, in output LSBs",
+              "t, squarings: fraction bits of t and of each squaring",
+              "rounding t/sq/out: of t, the squarings and the output (n: to nearest, "
+              "t: truncated)",
+              "multipliers: operand bits a x b of each multiplication of two variables",
+              "cost: " + ", ".join(costs)]
+    if any("resources" in row for row in rows):
+        legend.append("LUT/carry/FF/DSP: LUTs, carry cells, flip-flops and DSP blocks after "
+                      "synthesis")
     lines = [header]
     for row in rows:
         roundings = row["roundings"]
@@ -123,6 +223,9 @@ def _print_table(rows):
     widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
     for line in lines:
         print("  ".join(cell.ljust(width) for cell, width in zip(line, widths)).rstrip())
+    print()
+    for line in legend:
+        print(line)
 
 
 def run(args):
@@ -133,9 +236,15 @@ def run(args):
             raise ValueError(f"--from and --to must satisfy 1 <= from <= to <= 40, "
                              f"not {args.first} and {args.last}")
         _check_synth(args)
+        if args.synth:
+            note_first_yosys("fxshade design")
         points = [(_goal(args, f), args.synth, args.workdir)
                   for f in range(args.first, args.last + 1)]
-        rows = map_points(_row, points, args.jobs)
+        with progress_bar(len(points), "fxshade design: table", unit="width") as bar:
+            def step(point, row):
+                bar.set_postfix_str(f"out_frac {point[0].out_frac} done", refresh=False)
+                bar.update()
+            rows = map_points(_row, points, args.jobs, on_result=step)
         if args.json:
             print(json.dumps(rows, indent=2, sort_keys=True))
         else:
@@ -149,28 +258,23 @@ def run(args):
         check_output_file(args.output, "--output")
         check_not_inputs([("--output", args.output)], [("--config", args.config)])
     goal = _goal(args, out_frac)
+    # The search reports no progress of its own: say that it runs (it takes seconds to
+    # minutes, more for wide outputs).
+    print(f"fxshade design: searching the widths for {out_frac} output fraction bits",
+          file=sys.stderr, flush=True)
     if args.synth:
-        row, config = _solve(goal, args.synth, args.workdir)
+        note_first_yosys("fxshade design")
+        row, config = _solve(goal, args.synth, args.workdir, bar=lambda count: progress_bar(
+            count, "fxshade design: Yosys runs", unit="candidate"))
     else:
         result = design(goal)
-        row, config = result.to_dict(), result.config
+        row, config = _with_cost_terms(result.to_dict()), result.config
     if args.output:
         atomic_write(args.output, lambda file: file.write(config.to_json()))
     if args.json:
         print(json.dumps(row, indent=2, sort_keys=True))
     else:
-        print(f"proven max error {row['proven_max_error_ulp']:.6f} ulp over every input "
-              f"(analytic bound {row['analytic_bound_ulp']:.3f})")
-        print(f"t frac {row['t_frac']}, squarings frac {row['square_fracs']}, "
-              f"rounding {row['roundings']}")
-        print(f"multipliers {' '.join(row['multipliers'])}, cost {row['cost']}")
-        print(f"searched {row['searched']} candidates: {row['pruned_by_bound']} pruned by the "
-              f"analytic bound, {row['rejected_by_witness']} rejected on witness inputs, "
-              f"{row['enumerated']} enumerated")
-        for tried in row.get("synthesized_candidates", []):
-            r = tried["resources"]
-            print(f"synthesized t {tried['t_frac']} squarings {tried['square_fracs']}: "
-                  f"{r['luts']} LUTs, {r['carry']} carry, {r['ffs']} FFs, {r['dsps']} DSPs")
+        _print_summary(row)
         if args.output:
             print(f"wrote {args.output}")
     return 0

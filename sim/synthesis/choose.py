@@ -27,7 +27,7 @@ def _resources(synth):
     return {"luts": synth.luts, "carry": synth.carry, "ffs": synth.ffs, "dsps": synth.dsps}
 
 
-def choose_by_synthesis(result, target, workdir, progress=None):
+def choose_by_synthesis(result, target, workdir, progress=None, step=None):
     """Synthesize ``result`` and its alternatives for ``target``; return the cheapest.
 
     Parameters
@@ -38,16 +38,23 @@ def choose_by_synthesis(result, target, workdir, progress=None):
         ``ecp5``, ``ice40`` or ``xilinx`` (Yosys only; no place and route).
     workdir : path
         One sub-folder per candidate holds the tools' inputs and logs.
+    progress : callable, optional
+        Receives a message before each tool run (default: a line on stderr).
+    step : callable, optional
+        Called as ``step(done, total)`` after each candidate is synthesized.
     """
     device = default_device(target)
     tried = []
-    for index, candidate in enumerate((result,) + tuple(result.alternatives)):
+    candidates = (result,) + tuple(result.alternatives)
+    for index, candidate in enumerate(candidates):
         text, sidecar = verilog(candidate.config, name="fxshade_lobe")
         kwargs = {} if progress is None else {"progress": progress}
         synth = synthesize(text, sidecar["top"], device, os.path.join(workdir, f"c{index}"),
                            latency_cycles=sidecar["latency_cycles"], place_and_route=False,
                            **kwargs)
         tried.append((candidate, _resources(synth)))
+        if step is not None:
+            step(len(tried), len(candidates))
     best, resources = min(tried, key=lambda item: (item[1]["dsps"],
                                                    item[1]["luts"] + item[1]["ffs"]))
     return SynthesizedChoice(result=replace(best, alternatives=()), resources=resources,
