@@ -119,7 +119,9 @@ def test_table_does_not_depend_on_jobs(capsys):
     assert main(["design", "--table", "--from", "4", "--to", "5", "--n-bits", "4",
                  "--max-guard", "3", "--jobs", "2"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("out_frac") and len(lines) == 3
+    # The header, a row per width, then a blank line and the legend.
+    assert lines[0].startswith("out_frac") and lines[3] == ""
+    assert [line.split()[0] for line in lines[1:3]] == ["4", "5"]
 
 
 def test_alternatives_are_proven_and_in_cost_order():

@@ -2,8 +2,9 @@
 
 from fxshade.model.datapath import default_threads
 
-from fxshade.sim.reports.bench import DISTRIBUTIONS, run_bench
+from fxshade.sim.reports.bench import DISTRIBUTION_WORDS, DISTRIBUTIONS, run_bench
 from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.progress import progress_bar
 
 HELP = "measure evaluations/s of the bit-accurate model, float np.power and fxpmath"
 
@@ -14,7 +15,8 @@ def add_arguments(parser):
     parser.add_argument("--fxp-count", type=int,
                         help="how many of them the slow fxpmath twin runs (default all)")
     parser.add_argument("--repeat", type=int, default=3, help="best of this many (default 3)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the random inputs (default 0)")
     parser.add_argument("--distribution", choices=list(DISTRIBUTIONS), action="append",
                         help="input distribution; repeat for several (default: both)")
     add_config_arguments(parser)
@@ -22,10 +24,20 @@ def add_arguments(parser):
 
 def run(args):
     config = config_from_args(args)
-    for distribution in args.distribution or list(DISTRIBUTIONS):
-        result = run_bench(config, count=args.count, seed=args.seed, repeat=args.repeat,
-                           fxp_count=args.fxp_count, distribution=distribution)
-        print(f"{result.count} {distribution} inputs, best of {args.repeat}:")
+    distributions = args.distribution or list(DISTRIBUTIONS)
+    results = []
+    with progress_bar(4 * len(distributions), "fxshade bench", unit="timing") as bar:
+        for distribution in distributions:
+            bar.set_postfix_str(distribution)
+            results.append(run_bench(config, count=args.count, seed=args.seed,
+                                     repeat=args.repeat, fxp_count=args.fxp_count,
+                                     distribution=distribution,
+                                     step=lambda done, total: bar.update()))
+    for distribution, result in zip(distributions, results):
+        fxp = "" if args.fxp_count is None or args.fxp_count >= result.count else \
+            f" on the first {args.fxp_count:,} inputs"
+        print(f"{result.count:,} inputs, {distribution}: {DISTRIBUTION_WORDS[distribution]}")
+        print(f"  best of {args.repeat} runs each (fxpmath: one run{fxp})")
         names = {"model": "model, 1 thread",
                  "model-threads": f"model, {default_threads()} threads",
                  "np.power": "float np.power(c, n)", "fxpmath": "fxpmath twin"}

@@ -14,7 +14,7 @@ from fxshade.model.datapath import default_threads
 from fxshade.model.twin import evaluate_fxp
 from fxshade.sim.verify.vectors import random_inputs
 
-__all__ = ["BenchResult", "run_bench", "uniform_inputs", "DISTRIBUTIONS"]
+__all__ = ["BenchResult", "run_bench", "uniform_inputs", "DISTRIBUTIONS", "DISTRIBUTION_WORDS"]
 
 
 @dataclass(frozen=True)
@@ -50,8 +50,16 @@ def uniform_inputs(config, count, seed):
 DISTRIBUTIONS = {"uniform": uniform_inputs, "vectors": random_inputs}
 
 
+#: What each distribution is, in words (for the command's output).
+DISTRIBUTION_WORDS = {
+    "uniform": "cos uniform over [0, 1], n uniform over its codes",
+    "vectors": "the mix of `fxshade vectors`: half where the output is non-zero, an eighth "
+               "with cos outside [0, 1]",
+}
+
+
 def run_bench(config=None, count=1 << 22, seed=0, repeat=3, fxp_count=None,
-              distribution="uniform"):
+              distribution="uniform", step=None):
     """Measure evaluations per second.
 
     Parameters
@@ -67,6 +75,8 @@ def run_bench(config=None, count=1 << 22, seed=0, repeat=3, fxp_count=None,
         ``"uniform"`` (:func:`uniform_inputs`) or ``"vectors"`` (the mix of
         :func:`~fxshade.sim.verify.vectors.random_inputs`, half of it in the lit region, an eighth
         outside [0, 1]; ``np.power`` is faster on the clamped 0 and 1 inputs).
+    step : callable, optional
+        Called as ``step(done, total)`` after each contender is timed (``total`` is 4).
 
     Returns
     -------
@@ -87,12 +97,16 @@ def run_bench(config=None, count=1 << 22, seed=0, repeat=3, fxp_count=None,
     c = np.clip(config.cos.to_float(cos), 0.0, 1.0)
     n_float = config.n.to_float(n)
     fxp_count = count if fxp_count is None else min(fxp_count, count)
-    rates = {
-        "model": _best_rate(lambda: evaluate(cos, n, config, threads=1), count, repeat),
-        "model-threads": _best_rate(lambda: evaluate(cos, n, config), count, repeat),
-        "np.power": _best_rate(lambda: np.power(c, n_float), count, repeat),
-        "fxpmath": _best_rate(lambda: evaluate_fxp(cos[:fxp_count], n[:fxp_count], config),
-                              fxp_count, 1),
+    contenders = {
+        "model": (lambda: evaluate(cos, n, config, threads=1), count, repeat),
+        "model-threads": (lambda: evaluate(cos, n, config), count, repeat),
+        "np.power": (lambda: np.power(c, n_float), count, repeat),
+        "fxpmath": (lambda: evaluate_fxp(cos[:fxp_count], n[:fxp_count], config), fxp_count, 1),
     }
+    rates = {}
+    for name, (function, inputs, times) in contenders.items():
+        rates[name] = _best_rate(function, inputs, times)
+        if step is not None:
+            step(len(rates), len(contenders))
     return BenchResult(count=count, distribution=distribution, rates=rates)
 
