@@ -4,6 +4,8 @@ import time
 
 from fxshade.sim.cli.options import add_config_arguments, unit_from_args
 from fxshade.sim.cli.verilog import add_design_argument
+from fxshade.sim.progress import callback, progress_bar
+from fxshade.sim.tools.yowasp import note_first_yosys
 
 HELP = "co-simulate the emitted Verilog in Verilator against the bit-accurate model"
 
@@ -79,17 +81,21 @@ def run(args):
         print(f"fxshade cosim: {unit.exhaustive_count:.3g} vectors, about {hours:,.1f} hours "
               f"at 20 M vectors/s; reduce --cos-frac or --n-bits for a shorter run", flush=True)
     start = time.perf_counter()
+    note_first_yosys("fxshade cosim")
     print(f"fxshade cosim: {unit.description}; building (Verilator)", flush=True)
     build = build_unit(unit, name=args.name, cache_dir=args.cache_dir)
     print(f"build: {'cached' if build.cached else 'compiled'} in {build.seconds:.2f} s "
           f"({build.executable.parent})", flush=True)
     options = dict(backpressure=args.backpressure, gaps=args.gaps, build=build,
                    max_report=args.max_report, model_config=model_unit)
-    if args.exhaustive:
-        report = cosim_exhaustive(unit, seed=args.seed, **options)
-    else:
-        report = cosim_random(unit, args.count, seed=args.seed,
-                              distribution=args.distribution, **options)
+    total = unit.exhaustive_count if args.exhaustive else args.count
+    with progress_bar(total, "fxshade cosim", unit="vector", unit_scale=True) as bar:
+        options["progress"] = callback(bar)
+        if args.exhaustive:
+            report = cosim_exhaustive(unit, seed=args.seed, **options)
+        else:
+            report = cosim_random(unit, args.count, seed=args.seed,
+                                  distribution=args.distribution, **options)
     print(report.summary())
     print(f"wall time: {time.perf_counter() - start:.2f} s (export, build and simulation)")
     print("PASS" if report.ok else "FAIL")

@@ -529,7 +529,8 @@ def n_code_spread(unit, count=16):
 
 
 def cosim_exhaustive(unit=None, *, n_codes=None, backpressure=0.0, gaps=0.0, seed=0,
-                     build=None, model_config=None, cache_dir=None, max_report=10):
+                     build=None, model_config=None, cache_dir=None, max_report=10,
+                     progress=None):
     """Compare every cos code of the configuration, times n codes, with the model.
 
     Parameters
@@ -555,6 +556,9 @@ def cosim_exhaustive(unit=None, *, n_codes=None, backpressure=0.0, gaps=0.0, see
         See :func:`cache_root`.
     max_report : int
         How many mismatches to keep in the report.
+    progress : callable, optional
+        Called as ``progress(vectors_done, vectors_total)`` after each compared chunk; the
+        last call of a complete run is ``(total, total)``.
 
     Returns
     -------
@@ -597,6 +601,7 @@ def cosim_exhaustive(unit=None, *, n_codes=None, backpressure=0.0, gaps=0.0, see
         start = time.perf_counter()
         threads = _model_threads()
         sizes = (rows * length for _, rows, _, length in segments())
+        done = 0
         with _Harness(command, build_.y_dtype, sizes) as harness:
             for got, (first_row, rows, offset, length) in zip(harness.chunks(), segments()):
                 cos = np.arange(cos_lo + offset, cos_lo + offset + length, dtype=np.int64)
@@ -614,18 +619,22 @@ def cosim_exhaustive(unit=None, *, n_codes=None, backpressure=0.0, gaps=0.0, see
                     return int(cos[i % length]), n_code
 
                 _compare(report, got[:len(expected)], expected, inputs_at, max_report)
+                if progress is not None:
+                    done += len(expected)
+                    progress(done, report.expected_vectors)
         _parse_status(report, harness.returncode, harness.stderr)
         report.seconds = time.perf_counter() - start
     return report
 
 
 def cosim_vectors(unit, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, seed=0,
-                  build=None, model_config=None, cache_dir=None, max_report=10):
+                  build=None, model_config=None, cache_dir=None, max_report=10,
+                  progress=None):
     """Compare the outputs for given input vectors with the model.
 
     ``cos_codes`` and ``n_codes`` are one-dimensional arrays of codes of equal length;
     ``n_codes`` is omitted when the unit has no n input (``n_const``). The other parameters are those of
-    :func:`cosim_exhaustive`.
+    :func:`cosim_exhaustive` (``progress`` too).
 
     Returns
     -------
@@ -652,6 +661,8 @@ def cosim_vectors(unit, cos_codes, n_codes=None, *, backpressure=0.0, gaps=0.0, 
 
                 _compare(report, got, expected, inputs_at, max_report)
                 first = stop
+                if progress is not None:
+                    progress(stop, len(cos))
         _parse_status(report, harness.returncode, harness.stderr)
         report.seconds = time.perf_counter() - start
     return report
