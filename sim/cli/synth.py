@@ -8,6 +8,7 @@ from fxshade.sim.cli.options import add_config_arguments, check_frequency, confi
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
 from fxshade.model.targets import TARGETS
 from fxshade.sim.synthesis.synth import WASM_NOTE, default_device, synthesize
+from fxshade.sim.tools.yowasp import note_first_yosys
 
 HELP = "synthesize the lobe unit or a baseline with Yosys and nextpnr (YoWASP), out of context"
 
@@ -39,6 +40,7 @@ def run(args):
     device = default_device(args.target, args.device, args.package, args.speed)
     if args.freq is not None and not 1 <= args.freq <= 2000:
         raise ValueError(f"--freq must lie in [1, 2000] MHz, not {args.freq}")
+    note_first_yosys("fxshade synth")
     design = build_design(args.design, config)
     print(f"fxshade synth: {design.description} on {device.describe()}; {WASM_NOTE}",
           file=sys.stderr, flush=True)

@@ -50,6 +50,8 @@ def run(args):
     if args.testbench and not (args.tb_count >= 1 and 0 <= args.tb_seed < 1 << 32):
         raise ValueError(f"--tb-count must be >= 1 and --tb-seed in [0, 2**32), not "
                          f"{args.tb_count} and {args.tb_seed}")
+    from fxshade.sim.tools.yowasp import note_first_yosys
+    note_first_yosys("fxshade verilog")
     verilog_text, sidecar = verilog(unit, name=name)
     bound = ""
     if unit.kind == "lobe":
