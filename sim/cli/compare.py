@@ -37,9 +37,11 @@ from fxshade.model.targets import TARGETS
 
 from fxshade.sim.cli.options import add_config_arguments, check_frequency, config_from_args
 from fxshade.sim.files import atomic_files, check_not_inputs, check_output_folder, make_folders
+from fxshade.sim.progress import progress_bar
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
 from fxshade.sim.synthesis.synth import (SynthError, WASM_NOTE, default_device, netlist_cells,
                                          synthesize)
+from fxshade.sim.tools.yowasp import note_first_yosys
 
 HELP = "compare the lobe unit with Lyon g=8/32, Schlick and exact pow: error, cost and Fmax"
 
@@ -158,6 +160,15 @@ def compute_ratios(rows):
     }
 
 
+def logic_note(target):
+    """What the ``logic`` column counts on ``target`` (a Target), in one sentence."""
+    sites = target.carry_lut_sites
+    carry = (f"plus the {sites} LUT sites each {'/'.join(target.carry_cells)} carry cell "
+             f"occupies" if sites else "(carry cells take no LUT site of their own)")
+    return (f"logic: LUT sites used, the LUTs {carry}; logic_plus_ffs: logic plus "
+            f"flip-flops; dsps: {target.dsp_block} blocks.")
+
+
 def _format(value):
     if value is None:
         return ""
@@ -185,6 +196,8 @@ def write_outputs(rows, ratios, meta, output):
              "|" + "---|" * (len(COLUMNS) - 1)]
     for row in rows:
         lines.append("| " + " | ".join(_format(row.get(c)) for c in COLUMNS[:-1]) + " |")
+    if meta.get("logic_note"):
+        lines += ["", meta["logic_note"]]
     measured = [info for info in ratios.values() if info["value"] is not None]
     if measured:
         lines += ["", "The lobe unit against the other designs (measured here):", ""]
@@ -241,6 +254,78 @@ def _progress(message):
     print(f"fxshade compare: {message}", file=sys.stderr, flush=True)
 
 
+def _compare_designs(args, config, device, fallback, output, bar, steps):
+    """The rows of every design, each step shown on ``bar``: which design, which step and
+    which tool runs."""
+    state = {"step": ""}
+
+    def stage(name, what):
+        state["step"] = f"{name}: {what}"
+        bar.set_postfix_str(state["step"])
+
+    def tool(message):
+        words = message.split()
+        ran = words[1] if len(words) > 1 and words[0] == "running" else message
+        bar.set_postfix_str(f"{state['step']} ({ran})")
+
+    def say(message):
+        bar.write(f"fxshade compare: {message}")
+    rows = []
+    for name in args.designs:
+        if name == "pow" and config.n.frac_bits:
+            say("pow skipped: square and multiply needs an integer n")
+            bar.update(steps)
+            continue
+        dsp = "generic" if name == "multiplier" else config.pipeline.multiplier
+        notes = []
+        stage(name, "Verilog export (Yosys)")
+        try:
+            design = build_design(name, config, dsp=dsp)
+        except ValueError as error:
+            if dsp == "generic":
+                raise
+            notes.append(f"{error}; built with generic multipliers")
+            say(f"{name}: {notes[-1]}")
+            design = build_design(name, config)
+            dsp = "generic"
+        row = {"design": name, "description": design.description, "multipliers": dsp,
+               "latency_cycles": design.latency_cycles, "notes": notes}
+        if hasattr(design.config, "quotient_bits"):
+            row["quotient_bits"] = design.config.quotient_bits
+        bar.update()
+        stage(name, "error and netlist check")
+        metrics = error_metrics(design)
+        if metrics:
+            row.update(metrics)
+        row.update(division_check(design, output / name / "netlist", tool))
+        row["division_ok"] = division_verdict(row)
+        bar.update()
+        if not args.no_synth:
+            stage(name, "synthesis")
+            try:
+                result = synthesize(design.verilog, design.top, device, output / name,
+                                    latency_cycles=design.latency_cycles, freq_mhz=args.freq,
+                                    progress=tool)
+                if result.fmax_mhz is None and fallback is not None and \
+                        result.dsps > (device.dsp_capacity or math.inf):
+                    row["notes"].append(f"{result.dsps} DSPs exceed {device.describe()}: "
+                                        f"placed on {fallback.describe()}")
+                    result = synthesize(design.verilog, design.top, fallback,
+                                        output / name / "fallback",
+                                        latency_cycles=design.latency_cycles,
+                                        freq_mhz=args.freq, progress=tool)
+                row.update({key: getattr(result, key) for key in
+                            ("device", "luts", "carry", "logic", "ffs", "dsps", "fmax_mhz")})
+                row["logic_plus_ffs"] = result.logic + result.ffs
+                row["notes"] += result.notes
+            except SynthError as error:
+                row["notes"].append(f"synthesis failed: {error}")
+            bar.update()
+        rows.append(row)
+        say(f"{name}: done")
+    return rows
+
+
 def run(args):
     config = config_from_args(args)
     if config.normalization.enabled:
@@ -263,52 +348,10 @@ def run(args):
     if args.target == "ecp5" and args.fallback_device != "none":
         fallback = default_device("ecp5", args.fallback_device, None, device.speed)
     _progress(f"{len(args.designs)} designs on {device.describe()}; {WASM_NOTE}")
-    rows = []
-    for name in args.designs:
-        if name == "pow" and config.n.frac_bits:
-            _progress("pow skipped: square and multiply needs an integer n")
-            continue
-        dsp = "generic" if name == "multiplier" else config.pipeline.multiplier
-        notes = []
-        try:
-            design = build_design(name, config, dsp=dsp)
-        except ValueError as error:
-            if dsp == "generic":
-                raise
-            notes.append(f"{error}; built with generic multipliers")
-            _progress(f"{name}: {notes[-1]}")
-            design = build_design(name, config)
-            dsp = "generic"
-        row = {"design": name, "description": design.description, "multipliers": dsp,
-               "latency_cycles": design.latency_cycles, "notes": notes}
-        if hasattr(design.config, "quotient_bits"):
-            row["quotient_bits"] = design.config.quotient_bits
-        metrics = error_metrics(design)
-        if metrics:
-            row.update(metrics)
-        row.update(division_check(design, output / name / "netlist", _progress))
-        row["division_ok"] = division_verdict(row)
-        if not args.no_synth:
-            try:
-                result = synthesize(design.verilog, design.top, device, output / name,
-                                    latency_cycles=design.latency_cycles, freq_mhz=args.freq,
-                                    progress=_progress)
-                if result.fmax_mhz is None and fallback is not None and \
-                        result.dsps > (device.dsp_capacity or math.inf):
-                    row["notes"].append(f"{result.dsps} DSPs exceed {device.describe()}: "
-                                        f"placed on {fallback.describe()}")
-                    result = synthesize(design.verilog, design.top, fallback,
-                                        output / name / "fallback",
-                                        latency_cycles=design.latency_cycles,
-                                        freq_mhz=args.freq, progress=_progress)
-                row.update({key: getattr(result, key) for key in
-                            ("device", "luts", "carry", "logic", "ffs", "dsps", "fmax_mhz")})
-                row["logic_plus_ffs"] = result.logic + result.ffs
-                row["notes"] += result.notes
-            except SynthError as error:
-                row["notes"].append(f"synthesis failed: {error}")
-        rows.append(row)
-        _progress(f"{name}: done")
+    note_first_yosys("fxshade compare")
+    steps = 2 if args.no_synth else 3  # export, netlist check, synthesis
+    with progress_bar(len(args.designs) * steps, "fxshade compare", unit="step") as bar:
+        rows = _compare_designs(args, config, device, fallback, output, bar, steps)
     ratios = compute_ratios(rows)
     cos, n = error_sampling(config.cos, config.n)
     meta = {"device": device.describe(), "config": config.to_dict(),
@@ -316,7 +359,8 @@ def run(args):
                               f"({config.out.rounding.value}), squarings "
                               f"{config.squarings}, internal {config.squares[0].fmt}",
             "error_sampling": f"{len(cos)} cos codes in [0, 1] x {len(n)} n codes",
-            "dsp_mapping": config.pipeline.multiplier}
+            "dsp_mapping": config.pipeline.multiplier,
+            "logic_note": logic_note(TARGETS[args.target])}
     write_outputs(rows, ratios, meta, output)
     print((output / "compare.md").read_text(encoding="utf-8"))
     failed = [row["design"] for row in rows if row.get("division_ok") is False]

@@ -268,10 +268,18 @@ class SynthResult:
         latency = "?" if self.latency_cycles is None else self.latency_cycles
         lines = [f"{self.top} on {self.device}:",
                  f"  LUTs {self.luts}, carry cells {self.carry}, FFs {self.ffs}, DSPs "
-                 f"{self.dsps}, LUT sites {self.logic}",
+                 f"{self.dsps}, LUT sites {self.logic} ({_sites_words(self.target)})",
                  f"  latency {latency} cycles, Fmax {fmax}"]
         lines += [f"  note: {note}" for note in self.notes]
         return "\n".join(lines)
+
+
+def _sites_words(family):
+    """What the LUT sites count on ``family``: the LUTs and the sites its carry cells take."""
+    known = TARGETS.get(family)
+    if known is None or not known.carry_lut_sites:
+        return "the LUTs; carry cells take no LUT site"
+    return f"the LUTs plus {known.carry_lut_sites} per carry cell"
 
 
 def ice40_pin_wrapper(top, ports, wrapper_name="pin_wrapper"):
