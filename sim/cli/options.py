@@ -55,8 +55,9 @@ def add_config_arguments(parser, *, pipeline=False):
 def add_pipeline_arguments(parser):
     group = parser.add_argument_group("pipelining (override the configuration's pipeline)")
     group.add_argument("--registers", choices=["single", "every"],
-                       help="one output register, or a register after the clamp and after "
-                            "every multiplication (default every)")
+                       help="single: one output register; every: also a register after the "
+                            "clamp of t to [0, 1] and after every multiplication (default "
+                            "every)")
     group.add_argument("--mul-input-regs", type=int, metavar="R",
                        help="extra registers before each multiplication (0 to 4; default 0)")
     group.add_argument("--mul-output-regs", type=int, metavar="R",

@@ -13,14 +13,16 @@ def add_arguments(parser):
     parser.add_argument("-o", "--output", required=True, metavar="DIR",
                         help="folder to write into (missing folders are created)")
     parser.add_argument("--quick", action="store_true",
-                        help="a reduced sweep and fewer exponents (about 30 s)")
+                        help="a reduced sweep and fewer exponents (measured: 12 to 16 s on "
+                             "two cores)")
     parser.add_argument("--grid", action="store_true",
                         help="sweep every combination of the widths, not two axes (the full "
                              "grid is 782 points: many minutes)")
     parser.add_argument("--jobs", type=int, metavar="N",
                         help="worker processes of the sweep (default: the machine's cores)")
     parser.add_argument("--no-progress", action="store_true",
-                        help="do not draw the progress bar on stderr")
+                        help="show no progress on stderr (by default a bar on a terminal, a "
+                             "start and an end line otherwise)")
     add_config_arguments(parser)
 
 
