@@ -324,7 +324,7 @@ def test_sigterm_removes_the_temporary_files_of_vectors(tmp_path):
 def test_interrupted_report_leaves_no_folders(tmp_path, monkeypatch):
     import fxshade.sim.reports.report as report
 
-    def tables(*args):
+    def tables(*args, **kwargs):
         return {"sweep": [], "lobes": [], "energy": [], "energy_findings": None,
                 "opcounts": []}
 
@@ -356,3 +356,39 @@ def test_exhaustive_bytes_bound_the_files(tmp_path):
     hex_size = sum(os.path.getsize(tmp_path / f"v_{n}.hex") for n in ("cos", "n", "y"))
     assert 0.6 * exhaustive_bytes(config, "csv") < csv_size <= exhaustive_bytes(config, "csv")
     assert hex_size == exhaustive_bytes(config, "hex")
+
+
+def test_design_output_names_every_number(capsys):
+    argv = ["design", "--out-frac", "6", "--n-bits", "5", "--max-guard", "4"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    for term in ("proven max error:", "fraction bits", "multiplier input bits",
+                 "bits in the re-quantized stages", "round-to-nearest adders",
+                 "checked over every input", "operand bits"):
+        assert term in out, term
+    assert "{" not in out and "cost [" not in out
+    assert main(argv + ["--target", "xilinx"]) == 0
+    assert "DSP blocks (xilinx DSP48E1)" in capsys.readouterr().out
+    assert main(argv + ["--target", "ecp5", "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["cost_terms"][0] == "DSP blocks" and len(row["cost_terms"]) == len(row["cost"])
+
+
+def test_help_reads_its_facts_from_the_targets(capsys):
+    from fxshade.model.targets import TARGETS
+    with pytest.raises(SystemExit):
+        main(["design", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    a, b = TARGETS["xilinx"].dsp_widths
+    assert f"xilinx {a}x{b} (DSP48E1)" in help_text and "25x18" not in help_text
+    assert "--from F --table: the narrowest output" in help_text
+    assert "--to F --table: the widest output" in help_text
+    with pytest.raises(SystemExit):
+        main(["bench", "--help"])
+    assert "seed of the random inputs" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["verilog", "--help"])
+    assert "clamp of t" in " ".join(capsys.readouterr().out.split())
+    with pytest.raises(SystemExit):
+        main(["report", "--help"])
+    assert "about 30 s" not in " ".join(capsys.readouterr().out.split())
