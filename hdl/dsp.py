@@ -86,6 +86,29 @@ def multiplier_latency(a_width, b_width, target="generic", input_regs=0, output_
                      f"not {target!r}")
 
 
+def _check_multiplier(a_width, b_width, target, input_regs, output_regs, behavioural,
+                      split_adders):
+    _check_width("a_width", a_width)
+    _check_width("b_width", b_width)
+    if target not in MULTIPLIER_TARGETS:
+        raise ValueError(f"target must be one of {', '.join(map(repr, MULTIPLIER_TARGETS))}"
+                         f", not {target!r}")
+    for name, value in (("input_regs", input_regs), ("output_regs", output_regs)):
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 4:
+            raise ValueError(f"{name} must be an int in [0, 4], not {value!r}")
+    if target != "generic" and (input_regs or output_regs):
+        raise ValueError(f"input_regs and output_regs apply to the generic target only; the "
+                         f"{target} target has the DSP's own registers")
+    if target == "generic" and behavioural:
+        raise ValueError("behavioural applies to the ecp5 target only (the generic target "
+                         "is behavioural already)")
+    if target == "generic" and split_adders:
+        raise ValueError("split_adders applies to the ecp5 target only (the generic target "
+                         "has no adder tree)")
+    if not isinstance(split_adders, bool):
+        raise ValueError(f"split_adders must be a bool, not {split_adders!r}")
+
+
 class Multiplier(wiring.Component):
     """An unsigned ``a_width`` x ``b_width`` multiplier with a fixed latency.
 
@@ -121,32 +144,21 @@ class Multiplier(wiring.Component):
         ``a * b``, exact, ``latency`` enabled clock edges after ``a`` and ``b``.
     """
 
+    def __new__(cls, a_width, b_width, *, target="generic", input_regs=0, output_regs=0,
+                behavioural=False, split_adders=False, **kwargs):
+        # Checked before Amaranth registers the object, so that a refused one does not linger
+        # as an unused elaboratable.
+        _check_multiplier(a_width, b_width, target, input_regs, output_regs, behavioural,
+                          split_adders)
+        return super().__new__(cls, **kwargs)
+
     def __init__(self, a_width, b_width, *, target="generic", input_regs=0, output_regs=0,
                  behavioural=False, split_adders=False):
-        _check_width("a_width", a_width)
-        _check_width("b_width", b_width)
-        if target not in MULTIPLIER_TARGETS:
-            raise ValueError(f"target must be one of {', '.join(map(repr, MULTIPLIER_TARGETS))}"
-                             f", not {target!r}")
-        for name, value in (("input_regs", input_regs), ("output_regs", output_regs)):
-            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 4:
-                raise ValueError(f"{name} must be an int in [0, 4], not {value!r}")
-        if target != "generic" and (input_regs or output_regs):
-            raise ValueError(f"input_regs and output_regs apply to the generic target only; the "
-                             f"{target} target has the DSP's own registers")
-        if target == "generic" and behavioural:
-            raise ValueError("behavioural applies to the ecp5 target only (the generic target "
-                             "is behavioural already)")
         self._a_width = a_width
         self._b_width = b_width
         self._target = target
         self._input_regs = input_regs
         self._output_regs = output_regs
-        if target == "generic" and split_adders:
-            raise ValueError("split_adders applies to the ecp5 target only (the generic target "
-                             "has no adder tree)")
-        if not isinstance(split_adders, bool):
-            raise ValueError(f"split_adders must be a bool, not {split_adders!r}")
         self._behavioural = behavioural
         self._split_adders = split_adders
         super().__init__({

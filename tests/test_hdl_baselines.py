@@ -313,6 +313,6 @@ def test_lobe_verilog_instantiates_mult18x18d_with_registers():
     assert text.count("MULT18X18D ") == 5
     for register in ("REG_INPUTA_CLK", "REG_INPUTB_CLK", "REG_PIPELINE_CLK", "REG_OUTPUT_CLK"):
         assert f'.{register}("CLK0")' in text
-    assert sidecar["latency_cycles"] == LobeUnit(config).latency
+    assert sidecar["latency_cycles"] == Lobe(config).latency
     generic, _ = lobe_verilog(config.replace(pipeline=Pipeline()), "lobe")
     assert "MULT18X18D" not in generic
