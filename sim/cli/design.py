@@ -7,6 +7,7 @@ import sys
 from fxshade.model import DatapathConfig, NormKind
 from fxshade.model.sizing import SizingGoal, design
 from fxshade.model.targets import TARGETS
+from fxshade.sim.cli.options import add_pipeline_arguments, with_pipeline
 from fxshade.sim.files import atomic_write, check_not_inputs, check_output_file
 from fxshade.sim.parallel import map_points
 from fxshade.sim.progress import callback, progress_bar
@@ -18,8 +19,9 @@ HELP = ("search the internal widths and rounding for the cheapest configuration 
 
 def add_arguments(parser):
     parser.add_argument("--config", metavar="FILE",
-                        help="take the output, cos and n formats, the squarings and the "
-                             "normalization from this configuration (flags override)")
+                        help="take the output, cos and n formats, the squarings, the "
+                             "normalization and the pipeline from this configuration (flags "
+                             "override)")
     parser.add_argument("--out-frac", type=int, metavar="F",
                         help="fraction bits of the output (required unless --table or "
                              "--config)")
@@ -63,7 +65,7 @@ def add_arguments(parser):
     parser.add_argument("-o", "--output", metavar="CONFIG.json",
                         help="write the configuration (not with --table); missing folders "
                              "are created")
-
+    add_pipeline_arguments(parser)
 
 def _dsp_widths_text():
     """``ecp5 18x18 (MULT18X18D), ...``, from the target descriptions."""
@@ -95,6 +97,13 @@ def _fixed_part(args):
     return fixed
 
 
+def _pipeline(args):
+    """The pipeline of the written configuration and of --synth's candidates: --config's,
+    with the pipeline flags applied (the search itself does not depend on it)."""
+    base = DatapathConfig.load(args.config) if args.config else DatapathConfig()
+    return with_pipeline(base, args).pipeline
+
+
 def _goal(args, out_frac):
     fixed = _fixed_part(args)
     roundings = ("truncate", "nearest") if args.rounding == "both" else (args.rounding,)
@@ -105,7 +114,7 @@ def _goal(args, out_frac):
                       max_guard=args.max_guard)
 
 
-def _solve(goal, synth, workdir, bar=None):
+def _solve(goal, synth, workdir, pipeline, bar=None):
     """The proven winner as a dict; with ``synth`` candidates, chosen by synthesized cost.
 
     ``bar(count)``, if given, makes the progress bar of the ``count`` synthesis runs; without
@@ -117,11 +126,12 @@ def _solve(goal, synth, workdir, bar=None):
     searched = design(goal, alternatives=synth)
     folder = os.path.join(workdir, f"out{goal.out_frac}")
     if bar is None:
-        choice = choose_by_synthesis(searched, goal.target, folder, progress=_quiet)
+        choice = choose_by_synthesis(searched, goal.target, folder, progress=_quiet,
+                                     pipeline=pipeline)
     else:
         with bar(1 + len(searched.alternatives)) as shown:
             choice = choose_by_synthesis(
-                searched, goal.target, folder, step=callback(shown),
+                searched, goal.target, folder, step=callback(shown), pipeline=pipeline,
                 progress=lambda message: shown.set_postfix_str(
                     " ".join(message.split()[:2])))
     row = _with_cost_terms(choice.result.to_dict())
@@ -193,8 +203,8 @@ def _resources_text(r):
 
 
 def _row(point):
-    goal, synth, workdir = point
-    solved = _solve(goal, synth, workdir)
+    goal, synth, workdir, pipeline = point
+    solved = _solve(goal, synth, workdir, pipeline)
     return solved[0] if synth else solved
 
 
@@ -238,7 +248,8 @@ def run(args):
         _check_synth(args)
         if args.synth:
             note_first_yosys("fxshade design")
-        points = [(_goal(args, f), args.synth, args.workdir)
+        pipeline = _pipeline(args)
+        points = [(_goal(args, f), args.synth, args.workdir, pipeline)
                   for f in range(args.first, args.last + 1)]
         with progress_bar(len(points), "fxshade design: table", unit="width") as bar:
             def step(point, row):
@@ -264,11 +275,13 @@ def run(args):
           file=sys.stderr, flush=True)
     if args.synth:
         note_first_yosys("fxshade design")
-        row, config = _solve(goal, args.synth, args.workdir, bar=lambda count: progress_bar(
+        row, config = _solve(goal, args.synth, args.workdir, _pipeline(args),
+                             bar=lambda count: progress_bar(
             count, "fxshade design: Yosys runs", unit="candidate"))
     else:
         result = design(goal)
         row, config = _with_cost_terms(result.to_dict()), result.config
+    config = config.replace(pipeline=_pipeline(args))
     if args.output:
         atomic_write(args.output, lambda file: file.write(config.to_json()))
     if args.json:

@@ -11,7 +11,7 @@ from fxshade.model.fixed import MAX_CODE_BITS
 
 __all__ = ["add_config_arguments", "add_pipeline_arguments", "config_from_args",
            "load_config_file", "base_unit_from_args", "unit_from_args", "PIPELINE_FLAGS",
-           "check_frequency"]
+           "check_frequency", "with_pipeline"]
 
 
 def add_config_arguments(parser, *, pipeline=False):
@@ -115,7 +115,8 @@ def _base_config(args):
         raise ValueError(f"--config: {args.config!r}: {error}") from None
 
 
-def _with_pipeline(config, args):
+def with_pipeline(config, args):
+    """``config`` with the pipeline flags of ``args`` applied."""
     changes = {name: getattr(args, name) for name in PIPELINE_FLAGS
                if getattr(args, name, None) is not None}
     for name in ("mul_input_regs", "mul_output_regs"):
@@ -181,7 +182,7 @@ def config_from_args(args):
     or n fraction bits or the squarings change, and the output grows integer bits when the
     normalization needs them.
     """
-    base = _with_pipeline(_base_config(args), args)
+    base = with_pipeline(_base_config(args), args)
     given = {name: getattr(args, name) for name in _WIDTH_FLAGS
              if getattr(args, name, None) is not None}
     if not given:

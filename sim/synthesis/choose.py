@@ -27,7 +27,7 @@ def _resources(synth):
     return {"luts": synth.luts, "carry": synth.carry, "ffs": synth.ffs, "dsps": synth.dsps}
 
 
-def choose_by_synthesis(result, target, workdir, progress=None, step=None):
+def choose_by_synthesis(result, target, workdir, progress=None, step=None, pipeline=None):
     """Synthesize ``result`` and its alternatives for ``target``; return the cheapest.
 
     Parameters
@@ -42,11 +42,16 @@ def choose_by_synthesis(result, target, workdir, progress=None, step=None):
         Receives a message before each tool run (default: a line on stderr).
     step : callable, optional
         Called as ``step(done, total)`` after each candidate is synthesized.
+    pipeline : Pipeline, optional
+        The register placement and multiplier mapping every candidate is built with (the
+        search does not depend on it); default: the candidates' own.
     """
     device = default_device(target)
     tried = []
     candidates = (result,) + tuple(result.alternatives)
     for index, candidate in enumerate(candidates):
+        if pipeline is not None:
+            candidate = replace(candidate, config=candidate.config.replace(pipeline=pipeline))
         text, sidecar = verilog(candidate.config, name="fxshade_lobe")
         kwargs = {} if progress is None else {"progress": progress}
         synth = synthesize(text, sidecar["top"], device, os.path.join(workdir, f"c{index}"),
