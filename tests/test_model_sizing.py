@@ -112,7 +112,7 @@ def test_cli_writes_a_usable_config(tmp_path, capsys):
 
 
 def test_table_does_not_depend_on_jobs(capsys):
-    goals = [(SizingGoal(out_frac=f, **SMALL), 0, None) for f in (4, 5)]
+    goals = [(SizingGoal(out_frac=f, **SMALL), 0, None, None) for f in (4, 5)]
 
     from fxshade.sim.cli.design import _row
     assert map_points(_row, goals, jobs=1) == map_points(_row, goals, jobs=2)
