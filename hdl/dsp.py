@@ -26,16 +26,17 @@ on ``p``; all registers update only while ``en`` is high, so a global-stall pipe
 its stall as ``~en``. The registers have no reset: they carry payload, not valid bits.
 """
 
-from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
+from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Mux, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from fxshade.model.targets import MULTIPLIER_MAPPINGS, target as _target
+from fxshade.model.tiling import square_plan
 
 from .fixed import name_unused
 
-__all__ = ["Multiplier", "multiplier_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
-           "ECP5_DSP_LATENCY"]
+__all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency",
+           "square_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS", "ECP5_DSP_LATENCY"]
 
 
 #: The mappings :class:`Multiplier` builds (:data:`fxshade.model.targets.MULTIPLIER_MAPPINGS`).
@@ -84,6 +85,29 @@ def multiplier_latency(a_width, b_width, target="generic", input_regs=0, output_
         return ECP5_DSP_LATENCY + levels + int(bool(split_adders) and levels > 0)
     raise ValueError(f"target must be one of {', '.join(map(repr, MULTIPLIER_TARGETS))}, "
                      f"not {target!r}")
+
+
+def _square_row_levels(rows):
+    """Registered levels of the squarer's fabric part: the gated rows, then their adder tree."""
+    return 1 + (rows - 1).bit_length() if rows else 0
+
+
+def square_latency(width, target="ecp5", split_adders=False):
+    """The latency of :func:`square_multiplier` ``(width, target, ...)``, without building it.
+
+    A square that the target's plan (:func:`fxshade.model.tiling.square_plan`) tiles as a
+    product takes :func:`multiplier_latency`. The one-block squarer takes the DSP block's
+    :data:`ECP5_DSP_LATENCY` (its fabric rows, registered and summed by a registered tree, run
+    alongside and wait for it when shorter), plus one cycle for the sum of the two parts when
+    there are rows, plus one with ``split_adders`` (that sum in two halves).
+    """
+    _check_width("width", width)
+    plan = square_plan(width, target)
+    if not plan.squarer or target == "generic":
+        return multiplier_latency(width, width, target, split_adders=split_adders)
+    if not plan.rows:
+        return ECP5_DSP_LATENCY
+    return max(ECP5_DSP_LATENCY, _square_row_levels(plan.rows)) + 1 + int(bool(split_adders))
 
 
 def _check_multiplier(a_width, b_width, target, input_regs, output_regs, behavioural,
@@ -310,3 +334,141 @@ class Multiplier(wiring.Component):
             i_SIGNEDA=0, i_SIGNEDB=0, i_SOURCEA=0, i_SOURCEB=0,
             **ports)
         return landed
+
+
+class Squarer(Multiplier):
+    """An unsigned ``width``-bit square on one DSP block plus fabric rows, with a fixed latency.
+
+    With ``a = aH 2**k + aL``, ``aH`` the top bits that the block squares and ``aL`` the ``k``
+    low bits (:func:`fxshade.model.tiling.square_plan`)::
+
+        a**2 = aH**2 2**(2k) + aL (aH 2**(k + 1) + aL)
+
+    ``aH 2**(k + 1) + aL`` is ``aH`` above a zero bit above ``aL``: wires. The second term is
+    ``k`` rows, row ``i`` that value shifted by ``i`` where bit ``i`` of ``aL`` is set; the
+    rows are registered before the first adder, then summed by a registered adder tree
+    alongside the block's registers, and the two parts are added in one last registered
+    column (two with ``split_adders``). The result is ``a * a`` exactly.
+
+    Parameters
+    ----------
+    width : int
+        Bits of ``a``; the target's plan must be the one-block squarer
+        (:attr:`~fxshade.model.tiling.SquarePlan.squarer`): use :func:`square_multiplier`,
+        which falls back to a tiled :class:`Multiplier` otherwise.
+    target : str
+        ``"ecp5"``.
+    behavioural : bool
+        Build the block's register structure from Amaranth arithmetic, for simulation.
+    split_adders : bool
+        The last sum in two registered halves (one cycle more).
+
+    Members
+    -------
+    en : ``In(1)``
+        Clock enable of every register.
+    a : ``In(unsigned(width))``
+    p : ``Out(unsigned(2 * width))``
+        ``a * a``, ``latency`` enabled clock edges after ``a``.
+    """
+
+    def __new__(cls, width, *, target="ecp5", behavioural=False, split_adders=False,
+                **kwargs):
+        _check_multiplier(width, width, target, 0, 0, behavioural, split_adders)
+        if target == "generic":
+            raise ValueError("target must name DSP blocks for a Squarer, not 'generic' (the "
+                             "generic target leaves a * a to synthesis)")
+        if not square_plan(width, target).squarer:
+            raise ValueError(f"a {width}-bit square does not fit one {target} DSP block and "
+                             f"its fabric rows; use square_multiplier()")
+        return wiring.Component.__new__(cls, **kwargs)
+
+    def __init__(self, width, *, target="ecp5", behavioural=False, split_adders=False):
+        self._a_width = self._b_width = width
+        self._target = target
+        self._input_regs = self._output_regs = 0
+        self._behavioural = behavioural
+        self._split_adders = split_adders
+        self._plan = square_plan(width, target)
+        wiring.Component.__init__(self, {
+            "en": In(1),
+            "a": In(unsigned(width)),
+            "p": Out(unsigned(2 * width)),
+        })
+
+    @property
+    def plan(self):
+        """The :class:`~fxshade.model.tiling.SquarePlan`."""
+        return self._plan
+
+    @property
+    def tiles(self):
+        return 1
+
+    @property
+    def adder_levels(self):
+        return _square_row_levels(self._plan.rows)
+
+    @property
+    def latency(self):
+        return square_latency(self._a_width, self._target, self._split_adders)
+
+    @property
+    def dsp_blocks(self):
+        return 1
+
+    def elaborate(self, platform):
+        m = Module()
+        width, rows = self._a_width, self._plan.rows
+        high = self.a[rows:]
+        square = self._tile(m, high, high, "tile_high")
+        if not rows:
+            m.d.comb += self.p.eq(square)
+            return m
+        low = self.a[:rows]
+        # aH 2**(k + 1) + aL: wires.
+        wired = Cat(low, C(0, 1), high)
+        terms = []
+        for index in range(rows):
+            gated = Signal(width + 1, name=f"row{index}")
+            m.d.comb += gated.eq(Mux(low[index], wired, 0))
+            terms.append((self._register(m, gated, f"row{index}_reg"), index))
+        level = 1
+        while len(terms) > 1:
+            summed = []
+            for index in range(0, len(terms), 2):
+                if index + 1 == len(terms):
+                    value, shift = terms[index]
+                else:
+                    (lower, low_shift), (upper, high_shift) = terms[index:index + 2]
+                    gap = high_shift - low_shift
+                    value = Cat(lower[:gap], lower[gap:] + upper)
+                    shift = low_shift
+                summed.append((self._register(m, value, f"rows{level}_{index // 2}"), shift))
+            terms = summed
+            level += 1
+        value, shift = terms[0]
+        # Wait for the block: the rows are ready after `level` columns, its square after
+        # ECP5_DSP_LATENCY.
+        for index in range(level, ECP5_DSP_LATENCY):
+            value = self._register(m, value, f"rows_wait{index}")
+        # aL (aH 2**(k+1) + aL) < 2**(k + width + 1); its low 2k bits are below aH**2 2**(2k).
+        rows_sum = Cat(C(0, shift), value)[:width + rows + 1]
+        if self._split_adders:
+            total = self._split_add(m, rows_sum[:2 * rows], rows_sum[2 * rows:], square,
+                                    2 * rows, "sum")
+        else:
+            total = Cat(rows_sum[:2 * rows], rows_sum[2 * rows:] + square)
+        product = self._register(m, total[:2 * width], "sum")
+        m.d.comb += self.p.eq(product)
+        return m
+
+
+def square_multiplier(width, *, target, behavioural=False, split_adders=False):
+    """The squarer of ``width`` bits that ``target``'s plan calls for: a :class:`Squarer`, or
+    a tiled :class:`Multiplier` (whose ``b`` the caller ties to ``a``) when the square does not
+    fit one block and its rows. Its ``latency`` is :func:`square_latency`."""
+    if target != "generic" and square_plan(width, target).squarer:
+        return Squarer(width, target=target, behavioural=behavioural, split_adders=split_adders)
+    return Multiplier(width, width, target=target, behavioural=behavioural,
+                      split_adders=split_adders)

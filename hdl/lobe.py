@@ -11,7 +11,7 @@ from amaranth.lib.wiring import In, Out
 from fxshade.model.config import DatapathConfig
 
 from .constmul import constant_multiply
-from .dsp import Multiplier, multiplier_latency
+from .dsp import Multiplier, Squarer, multiplier_latency, square_latency, square_multiplier
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
 
 __all__ = ["LobeUnit", "latency"]
@@ -26,7 +26,8 @@ def latency(config):
     of the DSP multipliers with ``multiplier="ecp5"``, plus with ``split_adders`` one column
     between the two halves of the subtraction of ``t`` and one before the output rounding
     (and, with ``"ecp5"``, the column each DSP multiplier with an adder tree adds to split its
-    last adder: :func:`~fxshade.hdl.dsp.multiplier_latency` with ``split_adders``).
+    last adder: :func:`~fxshade.hdl.dsp.multiplier_latency` with ``split_adders``; a square
+    takes :func:`~fxshade.hdl.dsp.square_latency`, one DSP block and fabric rows).
     The multiplications are those of ``config.multiplications()``.
     """
     pipeline = config.pipeline
@@ -35,7 +36,9 @@ def latency(config):
     columns = 1 + count if pipeline.registers == "every" else 1
     columns += (pipeline.mul_input_regs + pipeline.mul_output_regs) * count
     if pipeline.multiplier != "generic":
-        columns += sum(multiplier_latency(mul.a_width, mul.b_width, pipeline.multiplier,
+        columns += sum(square_latency(mul.a_width, pipeline.multiplier, pipeline.split_adders)
+                       if mul.square else
+                       multiplier_latency(mul.a_width, mul.b_width, pipeline.multiplier,
                                           split_adders=pipeline.split_adders)
                        for mul in inventory if mul.variable)
     return columns + 2 * int(pipeline.split_adders)
@@ -187,11 +190,19 @@ class LobeUnit(wiring.Component):
                 assert len(b) == spec.b_width, (name, len(b), spec)
                 if pipeline.multiplier == "generic":
                     return a * b
-                multiplier = Multiplier(len(a), len(b), target=pipeline.multiplier,
-                                        behavioural=self._behavioural_dsp,
-                                        split_adders=pipeline.split_adders)
+                if spec.square:
+                    # One DSP block and fabric rows where the target's plan allows it.
+                    multiplier = square_multiplier(len(a), target=pipeline.multiplier,
+                                                   behavioural=self._behavioural_dsp,
+                                                   split_adders=pipeline.split_adders)
+                else:
+                    multiplier = Multiplier(len(a), len(b), target=pipeline.multiplier,
+                                            behavioural=self._behavioural_dsp,
+                                            split_adders=pipeline.split_adders)
                 m.submodules[name] = multiplier
-                m.d.comb += [multiplier.en.eq(~stall), multiplier.a.eq(a), multiplier.b.eq(b)]
+                m.d.comb += [multiplier.en.eq(~stall), multiplier.a.eq(a)]
+                if not isinstance(multiplier, Squarer):
+                    m.d.comb += multiplier.b.eq(b)
                 dsp_latency = multiplier.latency
                 return multiplier.p
             values = product(dict(values), times)

@@ -232,11 +232,14 @@ class Multiplication:
     constant : int or None
         None for a product of two variables (a multiplier, a DSP block on an FPGA); otherwise
         the constant code, which the RTL multiplies by with shifts and adds.
+    square : bool
+        Whether it multiplies a variable by itself (a squarer: :mod:`fxshade.model.tiling`).
     """
     name: str
     a_width: int
     b_width: int
     constant: int = None
+    square: bool = False
 
     @property
     def variable(self):
@@ -472,7 +475,7 @@ class DatapathConfig:
                   else Multiplication("mul_n", d, self.n_const.bit_length(), self.n_const)]
         for i in range(self.squarings):
             width = self.square_input_format(i).word_bits
-            result.append(Multiplication(f"mul_square{i}", width, width))
+            result.append(Multiplication(f"mul_square{i}", width, width, square=True))
         if self.normalization.enabled:
             last = self.squares[-1].fmt.word_bits
             if self.n_const is None:

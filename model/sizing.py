@@ -23,7 +23,6 @@ The printed bound is thus a maximum measured over every input, not an estimate.
 
 import functools
 import itertools
-import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -33,7 +32,8 @@ from .datapath import evaluate
 from .error import check_measurable, error_bound
 from .reference import seed_exact
 from .fixed import FixedFormat, Rounding
-from .targets import TARGETS, target as _target
+from .targets import TARGETS
+from .tiling import dsp_blocks
 
 __all__ = ["SizingGoal", "Candidate", "SizingResult", "candidates",
            "analytic_bound", "multipliers", "dsp_blocks", "cost", "design", "brute_force"]
@@ -166,23 +166,13 @@ def multipliers(config):
     return [(mul.a_width, mul.b_width) for mul in config.multiplications() if mul.variable]
 
 
-def dsp_blocks(a_width, b_width, target):
-    """DSP blocks of ``target`` that an unsigned ``a_width`` x ``b_width`` product takes.
-
-    The operands are cut into limbs of the block's widths
-    (:attr:`fxshade.model.targets.Target.dsp_widths`), in whichever orientation needs fewer.
-    """
-    da, db = _target(target).dsp_widths
-    a, b = a_width, b_width
-    return min(math.ceil(a / da) * math.ceil(b / db), math.ceil(a / db) * math.ceil(b / da))
-
-
 def cost(config, target=None):
     """The cost of a configuration, as a tuple compared lexicographically.
 
     Without a target: multiplier input bits, then bits of every re-quantized stage, then
     the number of round-to-nearest adders. With a target, DSP blocks come first
-    (:func:`dsp_blocks` of each of :func:`multipliers`). Multiplications by a constant are
+    (:func:`fxshade.model.tiling.dsp_blocks` of each of :func:`multipliers`, squares by the
+    squarer's plan). Multiplications by a constant are
     not counted.
     """
     widths = multipliers(config)
@@ -192,7 +182,9 @@ def cost(config, target=None):
                  for s in (config.t,) + config.squares + (config.out,))
     if target is None:
         return (bits, stage_bits, adders)
-    return (sum(dsp_blocks(a, b, target) for a, b in widths), bits, stage_bits, adders)
+    blocks = sum(dsp_blocks(mul.a_width, mul.b_width, target, square=mul.square)
+                 for mul in config.multiplications() if mul.variable)
+    return (blocks, bits, stage_bits, adders)
 
 
 def candidates(goal):

@@ -78,3 +78,55 @@ def test_multiplier_split_adders_adds_one_cycle_with_a_tree():
         multiplier_latency(18, 18, "ecp5")
     assert multiplier_latency(23, 23, "ecp5", split_adders=True) == \
         multiplier_latency(23, 23, "ecp5") + 1
+
+
+@pytest.mark.parametrize("width", [5, 18, 19, 21, 23, 26])
+@pytest.mark.parametrize("split_adders", [False, True])
+def test_squarer_is_exact_on_one_block(width, split_adders):
+    """One DSP block for the top bits, fabric rows for the rest: a * a, bit for bit, at the
+    declared latency, and holding still while en is low."""
+    from fxshade.hdl.dsp import Squarer, square_latency
+    squarer = Squarer(width, behavioural=True, split_adders=split_adders)
+    assert squarer.dsp_blocks == 1 and squarer.latency == square_latency(width, "ecp5",
+                                                                         split_adders)
+    rng = random.Random(width)
+    values = [(1 << width) - 1, 0, 1, 1 << (width - 1)] + \
+        [rng.getrandbits(width) for _ in range(60)]
+    enables = [rng.random() < 0.7 for _ in range(400)]
+    sim = Simulator(squarer)
+    sim.add_clock(1e-6)
+    fed, observed = [], []
+
+    async def testbench(ctx):
+        # Track the values fed on enabled edges; the output follows `latency` enabled edges on.
+        for enabled in enables:
+            value = values[len(fed) % len(values)]
+            ctx.set(squarer.en, int(enabled))
+            ctx.set(squarer.a, value)
+            await ctx.tick()
+            if enabled:
+                fed.append(value)
+                observed.append(ctx.get(squarer.p))
+    sim.add_testbench(testbench)
+    sim.run()
+    latency = squarer.latency
+    assert observed[latency - 1:] == [v * v for v in fed[:len(observed) - latency + 1]]
+
+
+def test_square_multiplier_falls_back_to_a_tiled_product():
+    from fxshade.hdl.dsp import Squarer, square_latency, square_multiplier
+    from fxshade.model.tiling import FABRIC_ROWS
+    wide = square_multiplier(18 + FABRIC_ROWS + 1, target="ecp5")
+    assert isinstance(wide, Multiplier) and not isinstance(wide, Squarer)
+    assert wide.dsp_blocks == 4 == wide.tiles
+    assert wide.latency == square_latency(18 + FABRIC_ROWS + 1, "ecp5")
+    _elaborate(wide)
+    with pytest.raises(ValueError, match="does not fit one ecp5 DSP block"):
+        Squarer(18 + FABRIC_ROWS + 1)
+    with pytest.raises(ValueError, match="not 'generic'"):
+        Squarer(20, target="generic")
+
+
+def _elaborate(elaboratable):
+    from amaranth.hdl import Fragment
+    return Fragment.get(elaboratable, None)

@@ -300,9 +300,10 @@ def test_reset_mid_stream_leaves_no_stale_valid(stalled):
     (Pipeline("every"), 1, "none", 3),
     (Pipeline("every", 0, 2), 6, "blinn", 28),
     # ECP5: 4 cycles per MULT18X18D product plus a registered adder level per doubling of
-    # the 18-bit tiles: d * n is 17 x 10 bits (1 tile), each square of k = 4 is 21 x 21 or
-    # 23 x 23 (4 tiles); with k = 1, t is 18 bits (1 tile).
-    (Pipeline("every", multiplier="ecp5"), 4, "none", 6 + 4 + 4 * 6),
+    # the 18-bit tiles: d * n is 17 x 10 bits (1 tile); each square of k = 4 is 21 or 23 bits,
+    # one block and 3 or 5 fabric rows, plus one column that adds the two (5 cycles); with
+    # k = 1, t is 18 bits (1 tile).
+    (Pipeline("every", multiplier="ecp5"), 4, "none", 6 + 4 + 4 * 5),
     (Pipeline("single", multiplier="ecp5"), 1, "none", 1 + 4 + 4),
 ])
 def test_declared_latency(pipeline, squarings, norm, expected):

@@ -61,9 +61,13 @@ def test_cost_counts_multiplier_inputs_and_dsps():
     config = DatapathConfig()
     assert multipliers(config) == [(17, 10), (21, 21), (23, 23), (23, 23), (23, 23)]
     assert cost(config)[0] == 27 + 42 + 3 * 46
-    # 23x23 takes four 18x18 blocks on ECP5; 17x10 and 21x21 one and four.
-    assert cost(config, "ecp5")[0] == 1 + 4 + 3 * 4
-    assert cost(config, "xilinx")[0] == 1 + 2 + 3 * 2
+    # A 23x23 product takes four 18x18 blocks on ECP5, but a 21- or 23-bit square one block
+    # and 3 or 5 fabric rows (fxshade.model.tiling); 17x10 takes one.
+    assert cost(config, "ecp5")[0] == 1 + 4 * 1
+    # iCE40 SB_MAC16 is 16x16: 17x10 takes two, each square one block and 5 or 7 rows.
+    assert cost(config, "ice40")[0] == 2 + 4 * 1
+    # DSP48E1 is 24x17 unsigned: one block each, the squares with 4 or 6 rows.
+    assert cost(config, "xilinx")[0] == 1 + 4 * 1
 
 
 def test_space_is_ordered_and_non_increasing():
@@ -168,8 +172,8 @@ def test_constant_multiplications_cost_nothing():
                                     (23, 11)]
     assert multipliers(fixed) == [(21, 21), (23, 23), (23, 23), (23, 23)]
     assert cost(fixed)[0] == 42 + 3 * 46
-    assert cost(fixed, "ecp5")[0] == 4 * 4
-    assert cost(runtime, "ecp5")[0] == 1 + 4 * 4 + 2
+    assert cost(fixed, "ecp5")[0] == 4
+    assert cost(runtime, "ecp5")[0] == 1 + 4 + 2
 
 
 @pytest.mark.parametrize("name", ["ecp5", "ice40", "xilinx"])
@@ -186,5 +190,6 @@ def test_dsp_blocks_use_the_target_widths(name, monkeypatch):
                         replace(targets.TARGETS[name], dsp_widths=(da + 1, db)))
     assert dsp_blocks(da + 1, db, name) == 1
     config = DatapathConfig()
-    expected = sum(dsp_blocks(a, b, name) for a, b in multipliers(config))
+    expected = sum(dsp_blocks(mul.a_width, mul.b_width, name, square=mul.square)
+                   for mul in config.multiplications() if mul.variable)
     assert cost(config, name)[0] == expected
