@@ -26,7 +26,7 @@ on ``p``; all registers update only while ``en`` is high, so a global-stall pipe
 its stall as ``~en``. The registers have no reset: they carry payload, not valid bits.
 """
 
-from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Mux, Signal, unsigned
+from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -431,7 +431,10 @@ class Squarer(Multiplier):
         terms = []
         for index in range(rows):
             gated = Signal(width + 1, name=f"row{index}")
-            m.d.comb += gated.eq(Mux(low[index], wired, 0))
+            # An AND with the bit, not a multiplexer to 0: Yosys would make the latter the
+            # row register's synchronous reset, which on ECP5 shares a LUT with the stall's
+            # clock enable and lengthens the stall's path.
+            m.d.comb += gated.eq(wired & low[index].replicate(width + 1))
             terms.append((self._register(m, gated, f"row{index}_reg"), index))
         level = 1
         while len(terms) > 1:
