@@ -115,8 +115,8 @@ def test_multiplications_inventory():
     from fxshade.model import Multiplication
     default = DatapathConfig()
     assert default.multiplications() == (
-        Multiplication("mul_n", 17, 10), Multiplication("mul_square0", 21, 21),
-        *(Multiplication(f"mul_square{i}", 23, 23) for i in (1, 2, 3)))
+        Multiplication("mul_n", 17, 10), Multiplication("mul_square0", 21, 21, square=True),
+        *(Multiplication(f"mul_square{i}", 23, 23, square=True) for i in (1, 2, 3)))
     assert all(mul.variable for mul in default.multiplications())
 
     runtime = DatapathConfig.from_widths(normalization="seed")
