@@ -175,6 +175,14 @@ class Pipeline:
         the normalization), and one between the subtraction ``1 - m / g`` and its clamp to
         0: two cycles more. With ``"ecp5"``, each DSP multiplier with an adder tree also
         splits the tree's last adder into two registered halves: one cycle more for each.
+    registered_stall : bool
+        The clock enable of every register column (and of the DSP multipliers) is a flip-flop,
+        and so is the input's ``ready``: nothing downstream of the output's ``ready`` reaches a
+        clock enable in the same cycle. A one-entry skid buffer at the output catches the
+        sample the pipeline moves on the clock edge where the output is refused. The latency
+        and the throughput (one sample per clock) are unchanged; the buffer costs one output
+        word of registers and a multiplexer. Off (the default), the pipeline stalls as a whole
+        by ``output.valid & ~output.ready``, combinationally.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
     and ``* 1/B`` (:meth:`DatapathConfig.multiplications`); those by constants (``n_const``,
@@ -188,6 +196,7 @@ class Pipeline:
     mul_output_regs: int = 0
     multiplier: str = "generic"
     split_adders: bool = False
+    registered_stall: bool = False
 
     def __post_init__(self):
         if self.registers not in ("single", "every"):
@@ -203,6 +212,9 @@ class Pipeline:
                 raise ValueError(f"pipeline.{name} must be an int in [0, 4], not {value!r}")
         if not isinstance(self.split_adders, bool):
             raise ValueError(f"pipeline.split_adders must be a bool, not {self.split_adders!r}")
+        if not isinstance(self.registered_stall, bool):
+            raise ValueError(f"pipeline.registered_stall must be a bool, "
+                             f"not {self.registered_stall!r}")
 
     def to_dict(self):
         return {f.name: getattr(self, f.name) for f in fields(self)}

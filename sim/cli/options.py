@@ -70,9 +70,14 @@ def add_pipeline_arguments(parser):
                        help="register columns before the output rounding and the clamp of t "
                             "(two cycles more; with --multiplier ecp5 also the last adder of "
                             "each DSP adder tree in two halves, one cycle more each)")
+    group.add_argument("--registered-stall", action="store_const", const=True,
+                       help="clock enables and input ready from a flip-flop, with a one-entry "
+                            "skid buffer at the output, instead of the combinational global "
+                            "stall (same latency and throughput; the baselines' too)")
 
 
-PIPELINE_FLAGS = ("registers", "mul_input_regs", "mul_output_regs", "multiplier", "split_adders")
+PIPELINE_FLAGS = ("registers", "mul_input_regs", "mul_output_regs", "multiplier", "split_adders",
+                  "registered_stall")
 
 
 def load_config_file(path):
