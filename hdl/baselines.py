@@ -10,8 +10,9 @@ Lyon's lobe with g = 8 or g = 32 is :class:`~fxshade.hdl.lobe.LobeUnit` built fr
 
 Both units have the lobe unit's interface: an ``input`` stream whose payload has the fields
 ``cos`` and ``n``, an ``output`` stream whose payload is the output code, a global-stall
-pipeline (every register updates while the output is not stalled) that takes and gives one
-sample per clock, and reset valid bits only. Their multipliers are
+pipeline (every register updates while the output is not stalled; with ``registered_stall``,
+while a flip-flop says so, with a skid buffer at the output) that takes and gives one sample
+per clock, and reset valid bits only. Their multipliers are
 :class:`~fxshade.hdl.dsp.Multiplier` components, so that the DSP mapping that speeds up the
 lobe unit applies to them as well.
 """
@@ -24,6 +25,7 @@ from fxshade.model.baselines import PowConfig, SchlickConfig
 
 from .dsp import Multiplier, MULTIPLIER_TARGETS, multiplier_latency
 from .fixed import clamp_unit, name_unused, narrow, requantize, shape_of
+from .stall import registered_enable, skid_output
 
 __all__ = ["PipelinedDivider", "SchlickUnit", "PowUnit", "schlick_latency", "pow_latency"]
 
@@ -98,13 +100,31 @@ def pow_latency(config, target="generic"):
 
 
 def _stall_logic(m, unit):
-    """The global stall: ``en`` is high while the output is not holding a refused sample."""
+    """The pipeline's clock enable ``en``. The global stall: ``en`` is high while the output is
+    not holding a refused sample, combinationally; with ``unit.registered_stall``, a register
+    that :func:`_output` drives (:mod:`fxshade.hdl.stall`)."""
+    if unit.registered_stall:
+        return registered_enable()
     en = Signal()
     m.d.comb += [
         en.eq(~(unit.output.valid & ~unit.output.ready)),
         unit.input.ready.eq(en),
     ]
     return en
+
+
+def _output(m, unit, en, valid, payload):
+    """The output stream from the last column's ``valid`` and ``payload``: directly with the
+    global stall, through a one-entry skid buffer with a registered one."""
+    if unit.registered_stall:
+        skid_output(m, en, valid=valid, payload=payload, in_ready=unit.input.ready,
+                    out_valid=unit.output.valid, out_ready=unit.output.ready,
+                    out_payload=unit.output.payload)
+    else:
+        m.d.comb += [
+            unit.output.valid.eq(valid),
+            unit.output.payload.eq(payload),
+        ]
 
 
 def _valid_chain(m, en, valid, latency):
@@ -196,13 +216,17 @@ class _BaselineUnit(wiring.Component):
 
     config_type = None
 
-    def __init__(self, config=None, *, target="generic", behavioural=False):
+    def __init__(self, config=None, *, target="generic", behavioural=False,
+                 registered_stall=False):
         if config is None:
             config = self.config_type()
         elif not isinstance(config, self.config_type):
             raise TypeError(f"config must be a {self.config_type.__name__}, "
                             f"not {type(config).__name__}")
         _check_target(target, behavioural)
+        if not isinstance(registered_stall, bool):
+            raise ValueError(f"registered_stall must be a bool, not {registered_stall!r}")
+        self._registered_stall = registered_stall
         self._config = config
         self._target = target
         self._behavioural = behavioural
@@ -221,6 +245,12 @@ class _BaselineUnit(wiring.Component):
         """The multiplier mapping, ``"generic"`` or ``"ecp5"``."""
         return self._target
 
+    @property
+    def registered_stall(self):
+        """Whether the pipeline's clock enable is a register, with a skid buffer at the output
+        (:mod:`fxshade.hdl.stall`), rather than the combinational global stall."""
+        return self._registered_stall
+
 
 class SchlickUnit(_BaselineUnit):
     """Schlick's lobe ``c / (n - n c + c)`` as a stream pipeline, bit-exact to
@@ -237,6 +267,9 @@ class SchlickUnit(_BaselineUnit):
         The :class:`~fxshade.hdl.dsp.Multiplier` target, ``"generic"`` or ``"ecp5"``.
     behavioural : bool
         With ``target="ecp5"``: simulate the DSP structure instead of instantiating it.
+    registered_stall : bool
+        The clock enables and ``input.ready`` from a flip-flop, with a one-entry skid buffer at
+        the output (:mod:`fxshade.hdl.stall`); same latency and throughput.
 
     Attributes
     ----------
@@ -290,10 +323,7 @@ class SchlickUnit(_BaselineUnit):
         live = columns.register({"y": y}, "out")
         assert columns.count == self.latency, (columns.count, self.latency)
 
-        m.d.comb += [
-            self.output.valid.eq(_valid_chain(m, en, self.input.valid, self.latency)),
-            self.output.payload.eq(live["y"]),
-        ]
+        _output(m, self, en, _valid_chain(m, en, self.input.valid, self.latency), live["y"])
         return m
 
 
@@ -313,6 +343,9 @@ class PowUnit(_BaselineUnit):
         The :class:`~fxshade.hdl.dsp.Multiplier` target, ``"generic"`` or ``"ecp5"``.
     behavioural : bool
         With ``target="ecp5"``: simulate the DSP structure instead of instantiating it.
+    registered_stall : bool
+        The clock enables and ``input.ready`` from a flip-flop, with a one-entry skid buffer at
+        the output (:mod:`fxshade.hdl.stall`); same latency and throughput.
 
     Attributes
     ----------
@@ -382,8 +415,5 @@ class PowUnit(_BaselineUnit):
         live = columns.register({"y": y}, "out")
         assert columns.count == self.latency, (columns.count, self.latency)
 
-        m.d.comb += [
-            self.output.valid.eq(_valid_chain(m, en, self.input.valid, self.latency)),
-            self.output.payload.eq(live["y"]),
-        ]
+        _output(m, self, en, _valid_chain(m, en, self.input.valid, self.latency), live["y"])
         return m

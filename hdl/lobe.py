@@ -13,6 +13,7 @@ from fxshade.model.config import DatapathConfig
 from .constmul import constant_multiply
 from .dsp import Multiplier, multiplier_latency
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
+from .stall import registered_enable, skid_output
 
 __all__ = ["LobeUnit", "latency"]
 
@@ -68,7 +69,11 @@ class LobeUnit(wiring.Component):
     The pipeline stalls as a whole while the output holds a sample that is not accepted; it
     takes and gives one sample per clock otherwise. A sample accepted on a clock edge leaves
     ``latency`` unstalled clock edges later. Only the valid bits are reset: after a reset, no
-    stale sample is presented.
+    stale sample is presented. With ``config.pipeline.registered_stall`` the stall is a
+    register: every clock enable and ``input.ready`` come from one flip-flop, and a one-entry
+    skid buffer at the output (:mod:`fxshade.hdl.stall`) takes the sample the pipeline moves
+    on the edge where the output is refused; the latency (the output straight from the last
+    column while the buffer is empty) and the throughput are the same.
 
     Parameters
     ----------
@@ -140,11 +145,22 @@ class LobeUnit(wiring.Component):
         pipeline = config.pipeline
         every = pipeline.registers == "every"
 
-        stall = Signal()
-        m.d.comb += [
-            stall.eq(out_valid & ~out_ready),
-            in_ready.eq(~stall),
-        ]
+        registered_stall = pipeline.registered_stall
+        if registered_stall:
+            # The enable is a register; the output goes through a skid buffer (hdl/stall.py).
+            en = registered_enable()
+
+            def enable():
+                return en
+        else:
+            stall = Signal()
+            m.d.comb += [
+                stall.eq(out_valid & ~out_ready),
+                in_ready.eq(~stall),
+            ]
+
+            def enable():
+                return ~stall
 
         updates = []
         valid = in_valid
@@ -191,7 +207,8 @@ class LobeUnit(wiring.Component):
                                         behavioural=self._behavioural_dsp,
                                         split_adders=pipeline.split_adders)
                 m.submodules[name] = multiplier
-                m.d.comb += [multiplier.en.eq(~stall), multiplier.a.eq(a), multiplier.b.eq(b)]
+                m.d.comb += [multiplier.en.eq(enable()), multiplier.a.eq(a),
+                             multiplier.b.eq(b)]
                 dsp_latency = multiplier.latency
                 return multiplier.p
             values = product(dict(values), times)
@@ -289,9 +306,13 @@ class LobeUnit(wiring.Component):
         live = register({"y": y}, "out")
         assert columns == self.latency, (columns, self.latency)
 
-        with m.If(~stall):
+        with m.If(enable()):
             m.d.sync += updates
-        m.d.comb += [
-            out_valid.eq(valid),
-            out_y.eq(live["y"]),
-        ]
+        if registered_stall:
+            skid_output(m, en, valid=valid, payload=live["y"], in_ready=in_ready,
+                        out_valid=out_valid, out_ready=out_ready, out_payload=out_y)
+        else:
+            m.d.comb += [
+                out_valid.eq(valid),
+                out_y.eq(live["y"]),
+            ]

@@ -136,19 +136,34 @@ class Lobe(_CosNUnit):
 
 
 class _Baseline(_CosNUnit):
-    """A baseline with a multiplier mapping of its own (its configuration has no pipeline)."""
+    """A baseline with a multiplier mapping and a stall option of its own (its configuration
+    has no pipeline).
+
+    Parameters
+    ----------
+    config : optional
+        Of the baseline's ``config_type``.
+    multiplier : str
+        The multiplier mapping, one of ``MULTIPLIER_MAPPINGS``.
+    registered_stall : bool
+        The pipeline's clock enable from a flip-flop, with a skid buffer at the output
+        (:mod:`fxshade.hdl.stall`), as ``Pipeline.registered_stall`` does for the lobe.
+    """
 
     component_name = None
 
-    def __init__(self, config=None, *, multiplier="generic"):
+    def __init__(self, config=None, *, multiplier="generic", registered_stall=False):
         super().__init__(config)
         if multiplier not in MULTIPLIER_MAPPINGS:
             raise ValueError(f"multiplier must be one of {', '.join(MULTIPLIER_MAPPINGS)}, "
                              f"not {multiplier!r}")
+        if not isinstance(registered_stall, bool):
+            raise ValueError(f"registered_stall must be a bool, not {registered_stall!r}")
         self._multiplier = multiplier
+        self._registered_stall = registered_stall
 
     def options(self):
-        return {"multiplier": self._multiplier}
+        return {"multiplier": self._multiplier, "registered_stall": self._registered_stall}
 
     @property
     def simulatable(self):
@@ -156,8 +171,9 @@ class _Baseline(_CosNUnit):
 
     def component(self, *, behavioural_dsp=False):
         from . import baselines
-        return getattr(baselines, self.component_name)(self._config, target=self._multiplier,
-                                                      behavioural=behavioural_dsp)
+        return getattr(baselines, self.component_name)(
+            self._config, target=self._multiplier, behavioural=behavioural_dsp,
+            registered_stall=self._registered_stall)
 
 
 class Schlick(_Baseline):
@@ -240,7 +256,8 @@ def lyon_config(config, squarings):
 
 def design_unit(design, config=None):
     """The unit ``design`` (one of :data:`DESIGNS`) at the formats of the lobe configuration
-    ``config``, whose ``pipeline.multiplier`` also maps the baselines' multiplications.
+    ``config``, whose ``pipeline.multiplier`` also maps the baselines' multiplications and
+    whose ``pipeline.registered_stall`` also chooses their stall.
 
     Raises
     ------
@@ -253,7 +270,8 @@ def design_unit(design, config=None):
         raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {design!r}")
-    multiplier = config.pipeline.multiplier
+    options = {"multiplier": config.pipeline.multiplier,
+               "registered_stall": config.pipeline.registered_stall}
     if design == "lobe":
         return Lobe(config)
     if design == "lyon8":
@@ -261,8 +279,8 @@ def design_unit(design, config=None):
     if design == "lyon32":
         return Lobe(lyon_config(config, 5), name="lyon_g32")
     if design == "schlick":
-        return Schlick(SchlickConfig.matching(config), multiplier=multiplier)
-    return Pow(PowConfig.matching(config), multiplier=multiplier)
+        return Schlick(SchlickConfig.matching(config), **options)
+    return Pow(PowConfig.matching(config), **options)
 
 
 _KINDS = {unit.kind: unit for unit in (Lobe, Schlick, Pow)}
