@@ -5,7 +5,7 @@ collects its outputs, with random input gaps and output backpressure, following 
 rules as Amaranth's ``stream_put``/``stream_get`` do: once the driver raises ``valid``, it
 holds ``valid`` and the payload until the transfer (a gap only ever delays the next offer), and
 it takes an output only on a cycle where it holds ``ready``. It also checks what the unit owes
-the stream: an output that is valid and not taken must hold its payload.
+the stream: an output that is valid and not taken must stay valid and hold its payload.
 
 The Python simulator runs some thousands of cycles a second: it is for protocol tests and small
 sweeps. Exhaustive checks run in Verilator (:mod:`fxshade.sim.verify.cosim`).
@@ -35,7 +35,8 @@ class StreamRecord:
         For each output, the clock edges without a stall between the acceptance of its
         sample and its presentation.
     protocol_errors : list of str
-        Violations of the stream rules by the unit (a refused output that changed).
+        Violations of the stream rules by the unit (a refused output that changed or dropped
+        its valid bit).
     cycles : int
         Clock cycles simulated.
     """
@@ -130,12 +131,19 @@ def run_stream(unit, inputs, *, seed=0, gaps=0.0, backpressure=0.0, behavioural_
                 else:
                     record.stalls.append(cycle)
                     held = value
+            elif held is not None:
+                record.protocol_errors.append(
+                    f"cycle {cycle}: a refused output dropped valid (it held {held})")
+                held = None
             await ctx.tick()
+            if fire_in:
+                # The unstalled edges before this one: a unit may accept on an edge where its
+                # output is refused (a registered stall moves its pipeline on that edge).
+                acceptance_edges.append(edges)
             stalled = valid_out and not ready
             if not stalled:
                 edges += 1
             if fire_in:
-                acceptance_edges.append(edges - 1)
                 record.accepted.append(cycle)
                 sent += 1
                 offered = False
