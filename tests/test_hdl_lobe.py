@@ -440,3 +440,143 @@ def test_multiplications_are_the_rtl_multipliers(kwargs):
     # The sizing search prices exactly these.
     assert multipliers(config) == variable
     assert cost(config)[0] == sum(a + b for a, b in variable)
+
+
+def registered(changes):
+    """``changes`` to :func:`small_config` with the pipeline's ``registered_stall`` on."""
+    changes = dict(changes)
+    pipeline = changes.pop("pipeline", Pipeline())
+    return dict(changes, pipeline=Pipeline(**{**pipeline.to_dict(), "registered_stall": True}))
+
+
+#: Gaps and backpressure: full rate, balanced, and an output that is mostly refused.
+STALL_PATTERNS = [(0.0, 0.0), (0.5, 0.5), (0.1, 0.9)]
+
+
+def check_registered_stall(unit, inputs, gaps, backpressure, *, seed=0, behavioural_dsp=False,
+                           component=None):
+    """Stream ``inputs`` through ``unit`` (a registered stall) and check the contract: every
+    sample once, in order, bit-exact; every latency the declared one; a refused output holds;
+    at full rate one sample per clock."""
+    record = drive(unit, inputs, seed=seed, gaps=gaps, backpressure=backpressure,
+                   behavioural_dsp=behavioural_dsp, component=component)
+    count = len(inputs["cos"])
+    assert record.protocol_errors == []
+    np.testing.assert_array_equal(record.outputs, unit.evaluate(inputs)["y"])
+    assert record.latencies == [unit.latency] * count
+    if gaps == backpressure == 0:
+        assert record.accepted == list(range(count))
+        assert record.delivered == list(range(unit.latency, unit.latency + count))
+    else:
+        assert record.stalls, "the backpressure must have stalled the output"
+        # The output was refused on edges where the pipeline took a sample: the case that
+        # only a registered stall has, and the one the skid buffer is for.
+        assert set(record.stalls) & set(record.accepted)
+    return record
+
+
+REGISTERED_SPREAD = ["default-narrow", "single", "mul-regs", "single-mul-regs", "n-const",
+                     "seed-norm", "blinn-norm-n-const", "split-adders", "k1", "k6"]
+
+
+@pytest.mark.parametrize("gaps, backpressure", STALL_PATTERNS)
+@pytest.mark.parametrize("name", REGISTERED_SPREAD)
+def test_registered_stall_keeps_the_stream_contract(name, gaps, backpressure):
+    config = small_config(**registered(SPREAD[name]))
+    unit = Lobe(config)
+    assert unit.latency == latency(small_config(**SPREAD[name]))
+    rng = np.random.default_rng(sum(map(ord, name)) + 3)
+    samples = corner_inputs(config) + random_inputs(config, 150, rng)
+    inputs = {"cos": [c for c, _ in samples]}
+    if config.n_const is None:
+        inputs["n"] = [n for _, n in samples]
+    check_registered_stall(unit, inputs, gaps, backpressure, seed=int(rng.integers(1 << 31)))
+
+
+@pytest.mark.parametrize("gaps, backpressure", STALL_PATTERNS)
+@pytest.mark.parametrize("name", ["default-narrow", "single-mul-regs", "seed-norm",
+                                  "norm-split-adders"])
+def test_registered_stall_with_ecp5_multipliers(name, gaps, backpressure):
+    """The DSP multipliers' clock enables are the registered one too (behavioural MULT18X18D)."""
+    changes = registered(SPREAD[name])
+    changes["pipeline"] = Pipeline(**{**changes["pipeline"].to_dict(), "multiplier": "ecp5"})
+    unit = Lobe(small_config(**changes))
+    check_registered_stall(unit, unit.random_inputs(150, seed=4), gaps, backpressure, seed=9,
+                           behavioural_dsp=True)
+
+
+def test_registered_stall_catches_the_broken_skid_buffers(monkeypatch):
+    """The checks fail for a registered enable without the buffer, and for a buffer that is
+    never loaded: the contract is the buffer's doing, and these tests see it."""
+    import fxshade.hdl.lobe as lobe_module
+    from amaranth.hdl import Mux, Signal
+
+    def no_buffer(m, en, *, valid, payload, in_ready, out_valid, out_ready, out_payload):
+        m.d.sync += en.eq(~(valid & ~out_ready))
+        m.d.comb += [in_ready.eq(en), out_valid.eq(valid), out_payload.eq(payload)]
+
+    def stale_buffer(m, en, *, valid, payload, in_ready, out_valid, out_ready, out_payload):
+        skid = Signal(payload.shape(), reset_less=True)
+        with m.If(~en):
+            m.d.sync += skid.eq(payload)
+        m.d.sync += en.eq(out_ready | (en & ~valid))
+        m.d.comb += [in_ready.eq(en), out_valid.eq(valid | ~en),
+                     out_payload.eq(Mux(en, payload, skid))]
+
+    unit = Lobe(small_config(**registered({})))
+    inputs = unit.random_inputs(120, seed=2)
+    for broken in (no_buffer, stale_buffer):
+        monkeypatch.setattr(lobe_module, "skid_output", broken)
+        with pytest.raises(AssertionError):
+            check_registered_stall(unit, inputs, 0.3, 0.5, seed=1)
+    monkeypatch.undo()
+    check_registered_stall(unit, inputs, 0.3, 0.5, seed=1)
+
+
+@pytest.mark.parametrize("stalled", [False, True])
+def test_registered_stall_reset_mid_stream_leaves_no_stale_valid(stalled):
+    """A reset while the skid buffer is full (or not) presents nothing stale afterwards."""
+    config = small_config(**registered({"pipeline": Pipeline("every", mul_output_regs=1)}))
+    unit = LobeUnit(config)
+    rng = np.random.default_rng(6)
+    before = random_inputs(config, 2 * unit.latency, rng)
+    after = random_inputs(config, 20, rng)
+    seen = []
+    m = Module()
+    m.domains.sync = domain = ClockDomain("sync")
+    m.submodules.unit = unit
+    sim = Simulator(m)
+    sim.add_clock(1e-6, domain="sync")
+
+    async def testbench(ctx):
+        ctx.set(unit.output.ready, int(not stalled))
+        for c, n in before:
+            ctx.set(unit.input.valid, 1)
+            ctx.set(unit.input.payload, {"cos": c, "n": n})
+            await ctx.tick()
+        if stalled:
+            # The buffer holds a sample and the pipeline is full behind it.
+            assert ctx.get(unit.output.valid) and not ctx.get(unit.input.ready)
+        ctx.set(unit.input.valid, 0)
+        ctx.set(domain.rst, 1)
+        await ctx.tick()
+        ctx.set(domain.rst, 0)
+        ctx.set(unit.output.ready, 1)
+        assert ctx.get(unit.input.ready) and not ctx.get(unit.output.valid)
+        for c, n in after:
+            ctx.set(unit.input.valid, 1)
+            ctx.set(unit.input.payload, {"cos": c, "n": n})
+            if ctx.get(unit.output.valid):
+                seen.append(ctx.get(unit.output.payload))
+            await ctx.tick()
+        ctx.set(unit.input.valid, 0)
+        for _ in range(unit.latency + 2):
+            if ctx.get(unit.output.valid):
+                seen.append(ctx.get(unit.output.payload))
+            await ctx.tick()
+
+    sim.add_testbench(testbench)
+    sim.run()
+    cos = np.array([c for c, _ in after])
+    n = np.array([n for _, n in after])
+    assert seen == evaluate(cos, n, config).tolist()

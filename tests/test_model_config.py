@@ -134,3 +134,20 @@ def test_multiplications_inventory():
     assert (muls[5].constant, muls[5].a_width, muls[5].b_width) == (70, 23, 7)
     assert muls[6].a_width == muls[5].product_width == 30
     assert [m.name for m in muls if m.variable] == [f"mul_square{i}" for i in range(4)]
+
+
+def test_registered_stall_is_a_validated_pipeline_option():
+    from fxshade.model import Pipeline
+    assert Pipeline().registered_stall is False
+    assert Pipeline(registered_stall=True).to_dict()["registered_stall"] is True
+    with pytest.raises(ValueError, match="pipeline.registered_stall must be a bool, not 1"):
+        Pipeline(registered_stall=1)
+    # A configuration written before the option existed loads with it off; one with it on
+    # round-trips through JSON.
+    old = DatapathConfig().to_dict()
+    del old["pipeline"]["registered_stall"]
+    assert DatapathConfig.from_dict(old) == DatapathConfig()
+    config = DatapathConfig(pipeline=Pipeline(registered_stall=True))
+    assert DatapathConfig.from_json(config.to_json()) == config
+    # It changes the RTL only: the model and the widths are the same.
+    assert config.multiplications() == DatapathConfig().multiplications()
