@@ -216,16 +216,22 @@ class _BaselineUnit(wiring.Component):
 
     config_type = None
 
-    def __init__(self, config=None, *, target="generic", behavioural=False,
-                 registered_stall=False):
-        if config is None:
-            config = self.config_type()
-        elif not isinstance(config, self.config_type):
-            raise TypeError(f"config must be a {self.config_type.__name__}, "
+    def __new__(cls, config=None, *, target="generic", behavioural=False,
+                registered_stall=False, **kwargs):
+        # Checked before Amaranth registers the object, so that a refused one does not linger
+        # as an unused elaboratable.
+        if config is not None and not isinstance(config, cls.config_type):
+            raise TypeError(f"config must be a {cls.config_type.__name__}, "
                             f"not {type(config).__name__}")
         _check_target(target, behavioural)
         if not isinstance(registered_stall, bool):
             raise ValueError(f"registered_stall must be a bool, not {registered_stall!r}")
+        return super().__new__(cls, **kwargs)
+
+    def __init__(self, config=None, *, target="generic", behavioural=False,
+                 registered_stall=False):
+        if config is None:
+            config = self.config_type()
         self._registered_stall = registered_stall
         self._config = config
         self._target = target

@@ -43,9 +43,11 @@ def stream_run(component, samples, seed=0, gaps=0.3, stalls=0.3):
     and the presentation of its sample.
     """
     if isinstance(component, SchlickUnit):
-        unit = Schlick(component.config, multiplier=component.target)
+        unit = Schlick(component.config, multiplier=component.target,
+                       registered_stall=component.registered_stall)
     elif isinstance(component, PowUnit):
-        unit = Pow(component.config, multiplier=component.target)
+        unit = Pow(component.config, multiplier=component.target,
+                   registered_stall=component.registered_stall)
     else:
         unit = Lobe(component.config)
     inputs = {"cos": [c for c, _ in samples], "n": [k for _, k in samples]}
@@ -186,7 +188,8 @@ def test_divider_stages():
 def test_baseline_verilog_export():
     text, sidecar = verilog(Schlick(schlick_small()), "schlick")
     assert "module schlick(" in text and "divider" in text
-    assert sidecar["kind"] == "schlick" and sidecar["options"] == {"multiplier": "generic"}
+    assert sidecar["kind"] == "schlick" and sidecar["options"] == {"multiplier": "generic",
+                                                                   "registered_stall": False}
     assert sidecar["latency_cycles"] == Schlick(schlick_small()).latency == \
         schlick_latency(schlick_small())
     assert sidecar["ports"]["out_y"]["width"] == 7
@@ -243,3 +246,55 @@ def test_lobe_verilog_instantiates_mult18x18d_with_registers():
     assert sidecar["latency_cycles"] == Lobe(config).latency
     generic, _ = lobe_verilog(config.replace(pipeline=Pipeline()), "lobe")
     assert "MULT18X18D" not in generic
+
+
+WIDE_SCHLICK = SchlickConfig(cos=FixedFormat(True, 20, 18), n=FixedFormat(False, 3, 0),
+                             out=Stage(FixedFormat(False, 5, 4)))
+WIDE_POW = PowConfig(cos=FixedFormat(True, 8, 6), n=FixedFormat(False, 3, 0),
+                     internal=Stage(FixedFormat(False, 20, 19)), out=Stage(FixedFormat(False, 7, 6)))
+
+
+@pytest.mark.parametrize("gaps, backpressure", [(0.0, 0.0), (0.5, 0.5), (0.1, 0.9)])
+@pytest.mark.parametrize("kind, config, target", [
+    ("schlick", schlick_small(), "generic"), ("schlick", schlick_small("truncate", 0), "generic"),
+    ("pow", pow_small(), "generic"), ("pow", pow_small(n_bits=1), "generic"),
+    ("schlick", WIDE_SCHLICK, "ecp5"), ("pow", WIDE_POW, "ecp5"),
+], ids=["schlick", "schlick-truncate", "pow", "pow-1bit", "schlick-ecp5", "pow-ecp5"])
+def test_registered_stall_keeps_the_stream_contract(kind, config, target, gaps, backpressure):
+    """With ``registered_stall``: bit-exact, every latency the declared one (the plain
+    pipeline's), at full rate one sample per clock, and a refused output holds."""
+    cls, component_cls = (Schlick, SchlickUnit) if kind == "schlick" else (Pow, PowUnit)
+    unit = cls(config, multiplier=target, registered_stall=True)
+    assert unit.latency == cls(config, multiplier=target).latency
+    component = component_cls(config, target=target, behavioural=target == "ecp5",
+                              registered_stall=True)
+    rng = random.Random(11)
+    samples = corners(config.cos, config.n) + [
+        (rng.randint(config.cos.min_code, config.cos.max_code),
+         rng.randint(0, config.n.max_code)) for _ in range(150)]
+    inputs = {"cos": [c for c, _ in samples], "n": [k for _, k in samples]}
+    record = run_stream(unit, inputs, seed=5, gaps=gaps, backpressure=backpressure,
+                        component=component)
+    assert record.protocol_errors == []
+    np.testing.assert_array_equal(record.outputs, unit.evaluate(inputs)["y"])
+    assert record.latencies == [unit.latency] * len(samples)
+    if gaps == backpressure == 0:
+        assert record.accepted == list(range(len(samples)))
+        assert record.delivered == list(range(unit.latency, unit.latency + len(samples)))
+    else:
+        # Samples were taken on edges where the output was refused: the skid buffer's case.
+        assert set(record.stalls) & set(record.accepted)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: SchlickUnit(schlick_small(), registered_stall=True),
+    lambda: PowUnit(pow_small(), registered_stall=True)])
+def test_registered_stall_reset_mid_stream(make):
+    test_reset_mid_stream(make)
+
+
+def test_registered_stall_must_be_a_bool():
+    with pytest.raises(ValueError, match="registered_stall must be a bool, not 1"):
+        SchlickUnit(schlick_small(), registered_stall=1)
+    with pytest.raises(ValueError, match="registered_stall must be a bool, not 'yes'"):
+        Pow(pow_small(), registered_stall="yes")
