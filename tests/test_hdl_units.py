@@ -9,7 +9,7 @@ import pytest
 from fxshade.hdl.unit import port_roles
 from fxshade.hdl.units import (DESIGNS, Lobe, Pow, Schlick, design_unit, lyon_config,
                                unit_from_dict, unit_from_sidecar)
-from fxshade.model import DatapathConfig, evaluate
+from fxshade.model import DatapathConfig, Pipeline, evaluate
 from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schlick_evaluate
 from fxshade.sim.verify.stream import run_stream
 
@@ -52,7 +52,8 @@ def test_design_units():
     assert design_unit("lyon8", SMALL).name == "lyon_g8"
     assert design_unit("schlick", SMALL).config == SchlickConfig.matching(SMALL)
     ecp5 = SMALL.replace(pipeline=SMALL.pipeline.__class__(multiplier="ecp5"))
-    assert design_unit("pow", ecp5).options() == {"multiplier": "ecp5"}
+    assert design_unit("pow", ecp5).options() == {"multiplier": "ecp5",
+                                                  "registered_stall": False}
     assert not design_unit("pow", ecp5).simulatable and design_unit("pow", SMALL).simulatable
     with pytest.raises(ValueError, match="design must be one of lobe, lyon8"):
         design_unit("phong", SMALL)
@@ -125,3 +126,137 @@ def test_exhaustive_blocks_cover_the_space_once():
     pairs = {(c, n) for block in blocks for c, n in zip(block["cos"].tolist(),
                                                         block["n"].tolist())}
     assert len(pairs) == unit.exhaustive_count == sum(len(block["cos"]) for block in blocks)
+
+
+REGISTERED = SMALL.replace(pipeline=Pipeline(registered_stall=True))
+#: A configuration whose multiplications are (behavioural) MULT18X18D blocks, for the DSPs'
+#: clock enables.
+REGISTERED_ECP5 = SMALL.replace(pipeline=Pipeline(multiplier="ecp5", split_adders=True,
+                                                  registered_stall=True))
+
+
+def test_design_unit_takes_the_stall_from_the_lobe_pipeline():
+    for design in DESIGNS:
+        unit = design_unit(design, REGISTERED_ECP5)
+        options = unit.options() if unit.kind != "lobe" else \
+            unit.config.pipeline.to_dict()
+        assert options["registered_stall"] is True and options["multiplier"] == "ecp5"
+        assert unit.latency == design_unit(design, REGISTERED_ECP5.replace(
+            pipeline=Pipeline(multiplier="ecp5", split_adders=True))).latency
+        assert unit_from_dict(json.loads(json.dumps(unit.to_dict()))) == unit
+    assert design_unit("pow", REGISTERED).component().registered_stall is True
+
+
+_FLIP_FLOP_PREFIXES = ("$_DFF", "$_SDFF", "$_DFFSR", "$_ALDFF", "$_DLATCH")
+_FLIP_FLOPS = {"$dff", "$dffe", "$sdff", "$sdffe", "$sdffce", "$adff", "$adffe", "$aldff",
+               "$aldffe", "$dffsr", "$dffsre", "$dlatch", "$adlatch"}
+
+
+def ready_cone_violations(netlist, top):
+    """The places where the input ``out_ready`` of ``top`` reaches, through combinational
+    cells only (every cell that is not a flip-flop counts as combinational, from every input
+    to every output), anything but a flip-flop's D input or an output port: a flip-flop's
+    enable, reset or clock, or an instance (a DSP block) of any pin. Returns sorted
+    ``"cell.PORT"`` strings; empty when ``out_ready`` reaches only D inputs."""
+    module = netlist["modules"][top]
+    cone = set(module["ports"]["out_ready"]["bits"])
+    readers = {}
+    for name, cell in module["cells"].items():
+        for port, bits in cell["connections"].items():
+            if cell["port_directions"].get(port) == "input":
+                for bit in bits:
+                    readers.setdefault(bit, []).append((name, port))
+    violations = set()
+    frontier = list(cone)
+    while frontier:
+        bit = frontier.pop()
+        for name, port in readers.get(bit, ()):
+            cell = module["cells"][name]
+            kind = cell["type"]
+            if kind in _FLIP_FLOPS or kind.startswith(_FLIP_FLOP_PREFIXES):
+                if port != "D":
+                    violations.add(f"{name}.{port}")
+            elif not kind.startswith("$"):
+                violations.add(f"{name}.{port}")
+            else:
+                for out, bits in cell["connections"].items():
+                    if cell["port_directions"][out] == "output":
+                        new = [b for b in bits if isinstance(b, int) and b not in cone]
+                        cone.update(new)
+                        frontier.extend(new)
+    return sorted(violations)
+
+
+_CONE_SCRIPT = """\
+read_rtlil design.il
+read_verilog -lib +/ecp5/cells_bb.v
+hierarchy -top {top}
+proc
+flatten
+opt
+write_json coarse.json
+synth -flatten -top {top}
+write_json fine.json
+"""
+
+
+def ready_cone(unit, behavioural_dsp):
+    """:func:`ready_cone_violations` of ``unit`` after Yosys's ``proc; flatten; opt`` (coarse
+    cells, ``$dffe`` and the like) and after a generic ``synth`` (fine cells, ``$_DFFE_*``),
+    as ``{"coarse": [...], "fine": [...]}``, and the number of flip-flops of the coarse one
+    with an enable."""
+    from fxshade.hdl.export import rtlil_text, run_yosys
+    outputs = run_yosys(_CONE_SCRIPT.format(top=unit.name),
+                        {"design.il": rtlil_text(unit, behavioural_dsp=behavioural_dsp)})
+    result = {stage: ready_cone_violations(json.loads(outputs[f"{stage}.json"]), unit.name)
+              for stage in ("coarse", "fine")}
+    cells = json.loads(outputs["coarse.json"])["modules"][unit.name]["cells"].values()
+    enabled = sum(1 for cell in cells if "EN" in cell["connections"])
+    return result, enabled
+
+
+@pytest.mark.parametrize("config, behavioural_dsp", [
+    (REGISTERED, False), (REGISTERED_ECP5, True), (REGISTERED_ECP5, False)],
+    ids=["generic", "ecp5-behavioural", "ecp5-mult18x18d"])
+@pytest.mark.parametrize("design", ["lobe", "schlick", "pow"])
+def test_registered_stall_keeps_out_ready_off_every_clock_enable(design, config,
+                                                                behavioural_dsp):
+    """In the netlist, ``out_ready`` reaches flip-flops' D inputs only (the skid buffer's
+    state): no clock enable, no DSP pin. The global stall's netlist fails the same check, so
+    the check can fail."""
+    unit = design_unit(design, config)
+    violations, enabled = ready_cone(unit, behavioural_dsp)
+    assert violations == {"coarse": [], "fine": []}
+    assert enabled > 0, "the registers must have clock enables (the pipeline's)"
+    plain = design_unit(design, config.replace(pipeline=Pipeline(
+        **{**config.pipeline.to_dict(), "registered_stall": False})))
+    violations, _ = ready_cone(plain, behavioural_dsp)
+    assert violations["coarse"] and violations["fine"]
+    if config.pipeline.multiplier == "ecp5" and not behavioural_dsp:
+        assert any(".CE" in place for place in violations["coarse"]), violations
+
+
+@pytest.mark.parametrize("design", ["lobe", "schlick", "pow"])
+@pytest.mark.parametrize("config", [
+    REGISTERED, SMALL.replace(pipeline=Pipeline("single", split_adders=True,
+                                                registered_stall=True))],
+    ids=["every", "single-split-adders"])
+def test_registered_stall_verilog_lints_clean(design, config):
+    # (Verilog with MULT18X18D instances needs the vendor's models to lint: generic only.)
+    from fxshade.hdl.export import verilog
+    from fxshade.sim.tools.verilator import lint
+    unit = design_unit(design, config)
+    text, sidecar = verilog(unit)
+    assert sidecar["latency_cycles"] == unit.latency
+    returncode, messages = lint(text, unit.name)
+    assert returncode == 0, messages
+    assert "%Warning" not in messages, messages
+
+
+@pytest.mark.parametrize("design", ["lobe", "schlick", "pow"])
+def test_registered_stall_cosimulates_exhaustively(design):
+    """Verilator: every input of a small configuration, bit-exact, under backpressure and
+    gaps (the harness checks the stream rules as well)."""
+    from fxshade.sim.verify.cosim import cosim_exhaustive
+    report = cosim_exhaustive(design_unit(design, REGISTERED), backpressure=0.3, gaps=0.2)
+    assert report.ok, report
