@@ -251,7 +251,8 @@ def test_lobe_verilog_instantiates_mult18x18d_with_registers():
 WIDE_SCHLICK = SchlickConfig(cos=FixedFormat(True, 20, 18), n=FixedFormat(False, 3, 0),
                              out=Stage(FixedFormat(False, 5, 4)))
 WIDE_POW = PowConfig(cos=FixedFormat(True, 8, 6), n=FixedFormat(False, 3, 0),
-                     internal=Stage(FixedFormat(False, 20, 19)), out=Stage(FixedFormat(False, 7, 6)))
+                     internal=Stage(FixedFormat(False, 20, 19)),
+                     out=Stage(FixedFormat(False, 7, 6)))
 
 
 @pytest.mark.parametrize("gaps, backpressure", [(0.0, 0.0), (0.5, 0.5), (0.1, 0.9)])
