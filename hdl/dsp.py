@@ -36,11 +36,13 @@ from fxshade.model.tiling import square_plan
 from .fixed import name_unused
 
 __all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency",
-           "square_latency", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS", "ECP5_DSP_LATENCY"]
+           "square_latency", "rows_square", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
+           "ECP5_DSP_LATENCY"]
 
 
-#: The mappings :class:`Multiplier` builds (:data:`fxshade.model.targets.MULTIPLIER_MAPPINGS`).
-MULTIPLIER_TARGETS = MULTIPLIER_MAPPINGS
+#: The mappings :class:`Multiplier` builds (of :data:`fxshade.model.targets.MULTIPLIER_MAPPINGS`;
+#: ``ice40`` products are generic ones, its squares :func:`rows_square`).
+MULTIPLIER_TARGETS = tuple(name for name in MULTIPLIER_MAPPINGS if name != "ice40")
 
 _ECP5 = _target("ecp5")
 
@@ -475,3 +477,21 @@ def square_multiplier(width, *, target, behavioural=False, split_adders=False):
         return Squarer(width, target=target, behavioural=behavioural, split_adders=split_adders)
     return Multiplier(width, width, target=target, behavioural=behavioural,
                       split_adders=split_adders)
+
+
+def rows_square(a, target):
+    """``a * a`` as an Amaranth value, by ``target``'s squarer plan, in one column: the top
+    bits' product left to synthesis (one inferred DSP block) plus the fabric rows
+    ``aL (aH 2**(k + 1) + aL)``; a plain ``a * a`` when the plan has no rows. Exact.
+    """
+    width = len(a)
+    plan = square_plan(width, target)
+    if not plan.squarer or not plan.rows:
+        return a * a
+    rows = plan.rows
+    low, high = a[:rows], a[rows:]
+    wired = Cat(low, C(0, 1), high)
+    total = (high * high) << (2 * rows)
+    for index in range(rows):
+        total = total + ((wired & low[index].replicate(width + 1)) << index)
+    return total[:2 * width]

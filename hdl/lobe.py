@@ -9,9 +9,12 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from fxshade.model.config import DatapathConfig
+from fxshade.model.targets import PLAIN_MAPPINGS
 
 from .constmul import constant_multiply
-from .dsp import Multiplier, Squarer, multiplier_latency, square_latency, square_multiplier
+
+from .dsp import (Multiplier, Squarer, multiplier_latency, rows_square, square_latency,
+                  square_multiplier)
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
 from .stall import registered_enable, skid_output
 
@@ -36,7 +39,7 @@ def latency(config):
     count = len(inventory)
     columns = 1 + count if pipeline.registers == "every" else 1
     columns += (pipeline.mul_input_regs + pipeline.mul_output_regs) * count
-    if pipeline.multiplier != "generic":
+    if pipeline.multiplier not in PLAIN_MAPPINGS:
         columns += sum(square_latency(mul.a_width, pipeline.multiplier, pipeline.split_adders)
                        if mul.square else
                        multiplier_latency(mul.a_width, mul.b_width, pipeline.multiplier,
@@ -206,6 +209,8 @@ class LobeUnit(wiring.Component):
                 assert len(b) == spec.b_width, (name, len(b), spec)
                 if pipeline.multiplier == "generic":
                     return a * b
+                if pipeline.multiplier == "ice40":
+                    return rows_square(a, "ice40") if spec.square else a * b
                 if spec.square:
                     # One DSP block and fabric rows where the target's plan allows it.
                     multiplier = square_multiplier(len(a), target=pipeline.multiplier,

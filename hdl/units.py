@@ -12,7 +12,7 @@ from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schl
 from fxshade.model.inputs import corner_cos_n, exhaustive_cos_n_blocks, random_cos_n, \
     uniform_cos_n
 
-from fxshade.model.targets import MULTIPLIER_MAPPINGS
+from fxshade.model.targets import MULTIPLIER_MAPPINGS, PLAIN_MAPPINGS
 
 from .unit import Unit
 
@@ -121,7 +121,7 @@ class Lobe(_CosNUnit):
 
     @property
     def simulatable(self):
-        return self._config.pipeline.multiplier == "generic"
+        return self._config.pipeline.multiplier in PLAIN_MAPPINGS
 
     def _evaluate(self, inputs):
         return {"y": evaluate(inputs["cos"], inputs.get("n"), self._config)}
@@ -270,8 +270,10 @@ def design_unit(design, config=None):
         raise TypeError(f"config must be a DatapathConfig, not {type(config).__name__}")
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {design!r}")
-    options = {"multiplier": config.pipeline.multiplier,
-               "registered_stall": config.pipeline.registered_stall}
+    # The baselines' products are plain under the ice40 mapping: it changes only squares.
+    multiplier = {"ice40": "generic"}.get(config.pipeline.multiplier,
+                                          config.pipeline.multiplier)
+    options = {"multiplier": multiplier, "registered_stall": config.pipeline.registered_stall}
     if design == "lobe":
         return Lobe(config)
     if design == "lyon8":

@@ -10,7 +10,8 @@ nothing of the library.
 import re
 from dataclasses import dataclass
 
-__all__ = ["Target", "TARGETS", "target", "MULTIPLIER_MAPPINGS", "LONE_MULTIPLIER_BITS"]
+__all__ = ["Target", "TARGETS", "target", "MULTIPLIER_MAPPINGS", "PLAIN_MAPPINGS",
+           "LONE_MULTIPLIER_BITS"]
 
 
 @dataclass(frozen=True)
@@ -149,9 +150,14 @@ def target(name):
         raise ValueError(f"target must be one of {', '.join(TARGETS)}, not {name!r}") from None
 
 
-#: How :class:`fxshade.hdl.dsp.Multiplier` can build a multiplication of two variables:
-#: ``generic`` (``a * b``, mapped by synthesis) or ``ecp5`` (MULT18X18D with its registers).
-MULTIPLIER_MAPPINGS = ("generic", "ecp5")
+#: How the RTL builds a multiplication of two variables: ``generic`` (``a * b``, mapped by
+#: synthesis), ``ecp5`` (MULT18X18D with its registers; squares on one block and fabric rows)
+#: or ``ice40`` (``a * b`` as generic, but squares by the iCE40 plan: one inferred 16x16
+#: product, SB_MAC16, and fabric rows, in the same column).
+MULTIPLIER_MAPPINGS = ("generic", "ecp5", "ice40")
+
+#: The mappings whose Verilog is plain (inferred products): simulatable without vendor models.
+PLAIN_MAPPINGS = ("generic", "ice40")
 
 #: Operand width of the lone multiplier, the Fmax reference of the synthesis reports: one
 #: ECP5 MULT18X18D.

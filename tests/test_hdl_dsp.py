@@ -1,8 +1,9 @@
-"""The multiplier with a declared latency: generic and ECP5 DSP mappings."""
+"""The multipliers and squarers with a declared latency: generic, ECP5 and iCE40 mappings."""
 
 import random
 
 import pytest
+from amaranth.hdl import Module
 from amaranth.sim import Simulator
 
 from fxshade.hdl.dsp import Multiplier, multiplier_latency
@@ -130,3 +131,28 @@ def test_square_multiplier_falls_back_to_a_tiled_product():
 def _elaborate(elaboratable):
     from amaranth.hdl import Fragment
     return Fragment.get(elaboratable, None)
+
+
+@pytest.mark.parametrize("width", [12, 16, 17, 21, 23, 24])
+def test_rows_square_is_exact(width):
+    """The iCE40 plan's square in one column: a 16 x 16 product and fabric rows."""
+    from amaranth.hdl import Signal
+    from fxshade.hdl.dsp import rows_square
+    from fxshade.model.tiling import square_plan
+    a = Signal(width)
+    square = Signal(2 * width)
+    m = Module()
+    m.d.comb += square.eq(rows_square(a, "ice40"))
+    rng = random.Random(width)
+    values = [(1 << width) - 1, 0, 1] + [rng.getrandbits(width) for _ in range(200)]
+    sim = Simulator(m)
+    got = []
+
+    async def testbench(ctx):
+        for value in values:
+            ctx.set(a, value)
+            got.append(ctx.get(square))
+    sim.add_testbench(testbench)
+    sim.run()
+    assert got == [value * value for value in values]
+    assert square_plan(width, "ice40").rows == max(0, width - 16)
