@@ -65,11 +65,12 @@ class LobeUnit(wiring.Component):
     With ``config.pipeline.registers == "every"``, a register column follows the clamp and every
     multiplication with its re-quantization (the last one is the output register); with
     ``"single"``, the output register is the only one. ``mul_input_regs`` and
-    ``mul_output_regs`` add columns before and after each multiplication, including the constant ones (``d * n_const``, ``* 1/B``,
-    ``* (n_const + A)``), which are built from shifts and adds. With
-    ``config.pipeline.multiplier == "ecp5"`` the multiplications of two variables are
-    :class:`~fxshade.hdl.dsp.Multiplier` blocks of MULT18X18D with their own registers (with
-    ``split_adders``, the last adder of their tree cut in two registered halves), and the
+    ``mul_output_regs`` add columns before and after each multiplication, including the
+    constant ones (``d * n_const``, ``* 1/B``, ``* (n_const + A)``), which are built from
+    shifts and adds. With ``config.pipeline.multiplier == "ecp5"`` the multiplications of two
+    variables are :class:`~fxshade.hdl.dsp.Multiplier` blocks of MULT18X18D with their own
+    registers, the squares one block and fabric rows (:class:`~fxshade.hdl.dsp.Squarer`; with
+    ``split_adders``, the last adder of each cut in two registered halves), and the
     rest of the column waits alongside. There is no division.
 
     The pipeline stalls as a whole while the output holds a sample that is not accepted; it

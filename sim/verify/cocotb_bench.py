@@ -18,7 +18,6 @@ import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fxshade.model import DatapathConfig
 
 from fxshade.sim.tools.cache import cache_root
 from fxshade.sim.tools.verilator import verilator_environ, verilator_version
