@@ -64,7 +64,9 @@ def add_pipeline_arguments(parser):
                        help="extra registers after each multiplication (0 to 4; default 0)")
     group.add_argument("--multiplier", choices=list(MULTIPLIER_MAPPINGS),
                        help="multiplications of two variables as inferred a * b (generic, "
-                            "default) or as ECP5 MULT18X18D blocks with their registers (ecp5); "
+                            "default); as ECP5 MULT18X18D blocks with their registers, each "
+                            "square on one block and fabric rows (ecp5); or as generic with "
+                            "each square one inferred 16x16 product and fabric rows (ice40); "
                             "the baselines' multiplications too")
     group.add_argument("--split-adders", action="store_const", const=True,
                        help="register columns before the output rounding and the clamp of t "
