@@ -121,7 +121,8 @@ class Lobe(_CosNUnit):
 
     @property
     def simulatable(self):
-        return self._config.pipeline.multiplier == "generic"
+        # ecp5's MULT18X18D has a behavioural model in fxshade/sim/verify/models.
+        return self._config.pipeline.multiplier in ("generic", "ecp5")
 
     def _evaluate(self, inputs):
         return {"y": evaluate(inputs["cos"], inputs.get("n"), self._config)}
@@ -152,7 +153,8 @@ class _Baseline(_CosNUnit):
 
     @property
     def simulatable(self):
-        return self._multiplier == "generic"
+        # ecp5's MULT18X18D has a behavioural model in fxshade/sim/verify/models.
+        return self._multiplier in ("generic", "ecp5")
 
     def component(self, *, behavioural_dsp=False):
         from . import baselines

@@ -3,8 +3,9 @@
 :func:`run_bench` exports the Verilog of a configuration, builds it for cocotb (cached like
 the co-simulation builds), and runs the tests of :mod:`fxshade.sim.verify.cocotb_tests`: full
 rate, random backpressure with input gaps, and resets in mid-stream, all checked against the
-model. cocotb's runner returns normally when a test fails (and, under pytest, exits): the
-outcome is read from its results XML.
+model. Vendor primitives are compiled with their models
+(:func:`fxshade.sim.verify.cosim.simulation_models`). cocotb's runner returns normally when a
+test fails (and, under pytest, exits): the outcome is read from its results XML.
 """
 
 import contextlib
@@ -22,7 +23,7 @@ from fxshade.model import DatapathConfig
 
 from fxshade.sim.tools.cache import cache_root
 from fxshade.sim.tools.verilator import verilator_environ, verilator_version
-from fxshade.sim.verify.cosim import check_simulatable
+from fxshade.sim.verify.cosim import check_simulatable, simulation_models
 
 __all__ = ["BenchResult", "run_bench", "TEST_MODULE"]
 
@@ -157,10 +158,14 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
     start = time.perf_counter()
     text, sidecar = verilog(unit)
     top = sidecar["top"]
-    material = json.dumps({"verilog": text, "sidecar": sidecar, "cocotb": _cocotb_version(),
-                           "verilator": verilator_version(), "args": BUILD_ARGS,
-                           "make": BUILD_MAKE_VARIABLES},
-                          sort_keys=True)
+    models = simulation_models(text)
+    material = {"verilog": text, "sidecar": sidecar, "cocotb": _cocotb_version(),
+                "verilator": verilator_version(), "args": BUILD_ARGS,
+                "make": BUILD_MAKE_VARIABLES}
+    if models:
+        # Only then: the keys of plain-Verilog builds stay those of earlier versions.
+        material["models"] = {path.name: path.read_text(encoding="utf-8") for path in models}
+    material = json.dumps(material, sort_keys=True)
     key = hashlib.sha256(material.encode()).hexdigest()[:24]
     root = cache_root(cache_dir) / "cocotb"
     root.mkdir(parents=True, exist_ok=True)
@@ -180,7 +185,11 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
             tmp = Path(tempfile.mkdtemp(prefix=f"{key}.", suffix=".tmp", dir=root))
             try:
                 (tmp / f"{top}.v").write_text(text, encoding="utf-8")
-                runner.build(sources=[tmp / f"{top}.v"], hdl_toplevel=top, build_dir=tmp,
+                sources = [tmp / f"{top}.v"]
+                for path in models:
+                    shutil.copyfile(path, tmp / path.name)
+                    sources.append(tmp / path.name)
+                runner.build(sources=sources, hdl_toplevel=top, build_dir=tmp,
                              build_args=list(BUILD_ARGS), log_file=tmp / "build.log")
                 try:
                     os.rename(tmp, build_dir)

@@ -10,9 +10,14 @@ with :func:`fxshade.model.evaluate`: the simulator and the model each keep one c
 For the exhaustive check the harness generates the inputs itself (every cos code for each n
 code), so that only outputs cross the pipe; other vectors travel in ``int64`` files.
 
+Vendor primitives that the Verilog instantiates are compiled with their behavioural models
+from the folder ``models`` (:data:`SIMULATION_MODELS`): with ``pipeline.multiplier = "ecp5"``,
+``models/MULT18X18D.v``.
+
 Builds are cached in :func:`cache_root`, keyed by a hash of everything that goes into them (the
-Verilog text, the sidecar's interface, the harness source, the Verilator version, the C++
-compiler and the flags): a second run with the same configuration does not compile again.
+Verilog text, the sidecar's interface, the harness source, the simulation models it needs, the
+Verilator version, the C++ compiler and the flags): a second run with the same configuration
+does not compile again.
 Verilator's own runtime objects, the same for every design, are compiled once per cache.
 """
 
@@ -20,6 +25,7 @@ import hashlib
 import json
 import os
 import queue
+import re
 import shutil
 import subprocess
 import tempfile
@@ -38,7 +44,8 @@ from fxshade.sim.tools.cache import cache_root, publish
 from fxshade.sim.tools.verilator import (VerilatorError, compiler_version, run_logged,
                                          verilator_environ, verilator_root, verilator_version)
 
-__all__ = ["Build", "Mismatch", "CosimReport", "build_key", "build",
+__all__ = ["Build", "Mismatch", "CosimReport", "SIMULATION_MODELS", "simulation_models",
+           "build_key", "build",
            "check_simulatable", "build_unit", "build_config", "n_code_spread", "random_vectors",
            "cosim_exhaustive", "cosim_vectors", "cosim_random", "simulate", "check_vectors",
            "compare_chunk", "expected_outputs"]
@@ -64,6 +71,23 @@ RUNTIME_OBJECTS = ("verilated.o", "verilated_threads.o")
 CHUNK_VECTORS = 1 << 20
 
 _HARNESS = Path(__file__).with_name("cosim_harness.cpp")
+
+#: The folder of the behavioural Verilog models of vendor primitives.
+MODELS_DIR = Path(__file__).with_name("models")
+
+#: Vendor primitives that have a simulation model, and its file in :data:`MODELS_DIR`.
+SIMULATION_MODELS = {"MULT18X18D": "MULT18X18D.v"}
+
+
+def simulation_models(verilog_text):
+    """The model files (paths in :data:`MODELS_DIR`, in a fixed order) of the vendor primitives
+    that ``verilog_text`` instantiates; empty for plain Verilog.
+
+    A primitive counts as instantiated when a line starts with its module name, as the
+    instances that Amaranth's Verilog backend writes do.
+    """
+    return [MODELS_DIR / filename for name, filename in sorted(SIMULATION_MODELS.items())
+            if re.search(rf"^\s*{re.escape(name)}\b", verilog_text, re.MULTILINE)]
 
 
 def _model_threads():
@@ -168,21 +192,27 @@ def _toolchain():
 
 def build_key(verilog_text, sidecar):
     """The cache key of a build: a hash of the Verilog text, the top's name and ports (the
-    latency is a run-time option of the harness), the harness source and the toolchain."""
+    latency is a run-time option of the harness), the harness source, the text of the
+    simulation models the Verilog needs (:func:`simulation_models`) and the toolchain."""
     interface = {key: sidecar[key] for key in ("top", "ports")}
-    material = json.dumps({"verilog": verilog_text, "interface": interface,
-                           "harness": _HARNESS.read_text(encoding="utf-8"),
-                           "toolchain": _toolchain()}, sort_keys=True)
+    material = {"verilog": verilog_text, "interface": interface,
+                "harness": _HARNESS.read_text(encoding="utf-8"), "toolchain": _toolchain()}
+    models = simulation_models(verilog_text)
+    if models:
+        # Only then: the keys of plain-Verilog builds stay those of earlier versions.
+        material["models"] = {path.name: path.read_text(encoding="utf-8") for path in models}
+    material = json.dumps(material, sort_keys=True)
     return hashlib.sha256(material.encode()).hexdigest()[:24]
 
 
-def _compile(folder, top, macros, runtime, env, log):
-    """Verilate ``folder/design.v`` with the harness into ``folder/obj`` and compile it,
-    reusing the runtime objects in ``runtime`` if there are; return whether it did."""
+def _compile(folder, top, macros, models, runtime, env, log):
+    """Verilate ``folder/design.v`` and the model files ``models`` (names in ``folder``) with
+    the harness into ``folder/obj`` and compile it, reusing the runtime objects in ``runtime``
+    if there are; return whether it did."""
     cflags = " ".join(f"-D{name}={value}" for name, value in macros.items())
     verilator = str(verilator_root() / "bin" / "verilator")
     run_logged([verilator, *VERILATOR_FLAGS, "--top-module", top, "--Mdir", "obj",
-                 "-CFLAGS", cflags, "design.v", "cosim_harness.cpp"], folder, env, log)
+                 "-CFLAGS", cflags, "design.v", *models, "cosim_harness.cpp"], folder, env, log)
     have_runtime = all((runtime / name).is_file() for name in RUNTIME_OBJECTS)
     if have_runtime:
         # Copied after Verilator wrote the makefile, so newer than it: make keeps them.
@@ -205,6 +235,9 @@ def build(verilog_text, sidecar, *, cache_dir=None):
         latency from it.
     cache_dir : path-like, optional
         See :func:`cache_root`.
+
+    The simulation models of the vendor primitives that the Verilog instantiates
+    (:func:`simulation_models`) are compiled with it.
 
     Returns
     -------
@@ -236,9 +269,13 @@ def build(verilog_text, sidecar, *, cache_dir=None):
     try:
         (tmp / "design.v").write_text(verilog_text, encoding="utf-8")
         shutil.copyfile(_HARNESS, tmp / "cosim_harness.cpp")
+        models = []
+        for path in simulation_models(verilog_text):
+            shutil.copyfile(path, tmp / path.name)
+            models.append(path.name)
         macros = _macros(sidecar)
         try:
-            have_runtime = _compile(tmp, sidecar["top"], macros, runtime, env, log)
+            have_runtime = _compile(tmp, sidecar["top"], macros, models, runtime, env, log)
         except VerilatorError as error:
             # The harness calls the design's internal evaluation function by its name in the
             # Verilator version it was written for; another version may name it otherwise.
@@ -247,7 +284,7 @@ def build(verilog_text, sidecar, *, cache_dir=None):
             shutil.rmtree(tmp / "obj", ignore_errors=True)
             log.append("retrying with the public eval()\n")
             have_runtime = _compile(tmp, sidecar["top"], {**macros, "COSIM_PUBLIC_EVAL": 1},
-                                    runtime, env, log)
+                                    models, runtime, env, log)
         obj = tmp / "obj"
         if not have_runtime:
             runtime_tmp = Path(tempfile.mkdtemp(prefix="runtime.", suffix=".tmp", dir=root))
@@ -259,7 +296,7 @@ def build(verilog_text, sidecar, *, cache_dir=None):
         seconds = time.perf_counter() - start
         (tmp / "build.json").write_text(json.dumps(
             {"key": key, "top": sidecar["top"], "toolchain": toolchain, "seconds": seconds,
-             "runtime_reused": have_runtime}, indent=2, sort_keys=True) + "\n")
+             "runtime_reused": have_runtime, "models": models}, indent=2, sort_keys=True) + "\n")
         (tmp / "build.log").write_text("".join(log), encoding="utf-8")
         publish(tmp, final)
     except BaseException:
@@ -270,12 +307,13 @@ def build(verilog_text, sidecar, *, cache_dir=None):
 
 def check_simulatable(unit):
     """Raise ValueError if the Verilog of ``unit`` (a Unit or a DatapathConfig) instantiates
-    vendor primitives (a multiplier mapping other than ``"generic"``) that have no simulation
-    model here."""
+    vendor primitives that have no simulation model here (:data:`SIMULATION_MODELS`; the
+    ``"generic"`` and ``"ecp5"`` multiplier mappings simulate)."""
     unit = as_unit(unit)
     if not unit.simulatable:
         raise ValueError(f"the {unit.kind} unit's multiplier mapping instantiates vendor DSP "
-                         f"primitives that have no simulation model here; co-simulate with "
+                         f"primitives that have no simulation model here (models exist for "
+                         f"{', '.join(sorted(SIMULATION_MODELS))}); co-simulate with "
                          f"--multiplier generic")
 
 
@@ -286,8 +324,8 @@ def build_unit(unit=None, *, name=None, cache_dir=None):
     Raises
     ------
     ValueError
-        If the unit's multipliers are vendor primitives, which Verilator cannot simulate
-        without their models.
+        If the unit's multipliers are vendor primitives without a simulation model
+        (:func:`check_simulatable`).
     """
     from fxshade.hdl.export import verilog
     unit = as_unit(unit)

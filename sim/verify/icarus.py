@@ -4,7 +4,8 @@ A generated Verilog test bench reads the input vectors from hex files, drives th
 streams with optional random backpressure and input gaps, checks that a stalled output holds,
 and writes the output codes, which are compared with the unit's model. Icarus is
 an event-driven simulator, thousands of times slower than Verilator: it is a second opinion on
-the Verilog for some thousands of vectors, not an exhaustive check.
+the Verilog for some thousands of vectors, not an exhaustive check. Vendor primitives are
+compiled with their models (:func:`fxshade.sim.verify.cosim.simulation_models`).
 """
 
 import shutil
@@ -19,7 +20,8 @@ from fxshade.hdl.units import unit_from_sidecar
 from fxshade.model.errors import FxshadeError, ToolError
 
 from fxshade.sim.verify.vectors import hex_lines
-from fxshade.sim.verify.cosim import CosimReport, check_vectors, compare_chunk, expected_outputs
+from fxshade.sim.verify.cosim import (CosimReport, check_vectors, compare_chunk,
+                                      expected_outputs, simulation_models)
 
 __all__ = ["icarus_available", "testbench", "simulate_icarus", "cosim_icarus"]
 
@@ -148,13 +150,17 @@ def simulate_icarus(verilog_text, sidecar, cos_codes, n_codes=None, *, backpress
     with tempfile.TemporaryDirectory(prefix="fxshade-icarus-") as tmp:
         folder = Path(tmp)
         (folder / "design.v").write_text(verilog_text, encoding="utf-8")
+        models = []
+        for path in simulation_models(verilog_text):
+            shutil.copyfile(path, folder / path.name)
+            models.append(path.name)
         (folder / "tb.v").write_text(testbench(sidecar, len(cos), backpressure=backpressure,
                                                gaps=gaps, seed=seed))
         (folder / "cos.hex").write_text(hex_lines(cos, sidecar["ports"]["in_cos"]["width"]))
         if "in_n" in sidecar["ports"]:
             (folder / "n.hex").write_text(hex_lines(n, sidecar["ports"]["in_n"]["width"]))
         for command in (["iverilog", "-g2012", "-s", "fxshade_tb", "-o", "sim.vvp", "tb.v",
-                         "design.v"], ["vvp", "-n", "sim.vvp"]):
+                         "design.v", *models], ["vvp", "-n", "sim.vvp"]):
             result = subprocess.run(command, cwd=folder, capture_output=True, text=True,
                                     check=False)
             if result.returncode != 0:
