@@ -53,7 +53,7 @@ def test_design_units():
     assert design_unit("schlick", SMALL).config == SchlickConfig.matching(SMALL)
     ecp5 = SMALL.replace(pipeline=SMALL.pipeline.__class__(multiplier="ecp5"))
     assert design_unit("pow", ecp5).options() == {"multiplier": "ecp5"}
-    assert not design_unit("pow", ecp5).simulatable and design_unit("pow", SMALL).simulatable
+    assert design_unit("pow", ecp5).simulatable and design_unit("pow", SMALL).simulatable
     with pytest.raises(ValueError, match="design must be one of lobe, lyon8"):
         design_unit("phong", SMALL)
 

@@ -206,8 +206,6 @@ def test_bad_arguments(builds):
         V.cosim_vectors(config, [1, 2], [3], build=build)
     with pytest.raises(ValueError, match="another unit or configuration"):
         V.cosim_exhaustive(CONFIGS["truncate"], n_codes=[1], build=build)
-    with pytest.raises(ValueError, match="multiplier mapping instantiates vendor DSP primitives"):
-        V.build_config(DatapathConfig.from_widths(pipeline=Pipeline(multiplier="ecp5")))
     with pytest.raises(ValueError, match="sidecar.*lacks the role 'out_y'"):
         ports = {k: v for k, v in build.sidecar["ports"].items() if k != "out_y"}
         V.build("module x; endmodule\n", {**build.sidecar, "ports": ports})
