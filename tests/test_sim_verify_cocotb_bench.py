@@ -40,6 +40,18 @@ def test_bench_runs_the_baselines(design):
     assert result.tests == BENCH_TESTS
 
 
+@pytest.mark.parametrize("split_adders", [False, True])
+def test_bench_runs_the_ecp5_variant(split_adders):
+    """MULT18X18D instances simulate with the model of ``sim/verify/models``; 21-bit squares
+    take four of them and an adder tree."""
+    config = DatapathConfig.from_widths(cos_frac=8, n_bits=4, internal_frac=20, out_frac=8,
+                                        pipeline=Pipeline(multiplier="ecp5",
+                                                          split_adders=split_adders))
+    result = run_bench(config, vectors=400, seed=5, backpressure=0.3, gaps=0.2)
+    assert result.ok, result.summary()
+    assert result.tests == BENCH_TESTS
+
+
 def test_bench_detects_mismatches():
     """Against a different model every test fails, naming the input and both outputs: the
     results file is read, although cocotb's runner returns normally."""

@@ -191,3 +191,13 @@ def test_a_wrong_model_fails_the_cosimulation(mutant, mutant_cache, tmp_path, mo
     # Without stalls, an ignored enable is harmless: backpressure is what finds it.
     report = V.cosim_exhaustive(ECP5, build=build)
     assert report.ok == (mutant == "enable-ignored"), report.summary()
+
+
+def test_cli_cosimulates_the_ecp5_variant(capsys):
+    """``fxshade cosim --multiplier ecp5`` on the default configuration: 17 MULT18X18D."""
+    from fxshade.sim.cli import main
+    assert main(["cosim", "--multiplier", "ecp5", "--count", "100000", "--backpressure", "0.2",
+                 "--gaps", "0.1", "--seed", "6"]) == 0
+    out = capsys.readouterr().out
+    assert "vectors checked: 100000 of 100000" in out
+    assert "mismatches: 0" in out and "PASS" in out
