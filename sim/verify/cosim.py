@@ -226,6 +226,9 @@ def _compile(folder, top, macros, models, runtime, env, log):
 def build(verilog_text, sidecar, *, cache_dir=None):
     """Compile ``verilog_text`` with the co-simulation harness, or find it in the cache.
 
+    The simulation models of the vendor primitives that the Verilog instantiates
+    (:func:`simulation_models`) are compiled with it.
+
     Parameters
     ----------
     verilog_text : str
@@ -235,9 +238,6 @@ def build(verilog_text, sidecar, *, cache_dir=None):
         latency from it.
     cache_dir : path-like, optional
         See :func:`cache_root`.
-
-    The simulation models of the vendor primitives that the Verilog instantiates
-    (:func:`simulation_models`) are compiled with it.
 
     Returns
     -------
