@@ -54,7 +54,7 @@ def test_design_units():
     ecp5 = SMALL.replace(pipeline=SMALL.pipeline.__class__(multiplier="ecp5"))
     assert design_unit("pow", ecp5).options() == {"multiplier": "ecp5",
                                                   "registered_stall": False}
-    assert not design_unit("pow", ecp5).simulatable and design_unit("pow", SMALL).simulatable
+    assert design_unit("pow", ecp5).simulatable and design_unit("pow", SMALL).simulatable
     with pytest.raises(ValueError, match="design must be one of lobe, lyon8"):
         design_unit("phong", SMALL)
 
