@@ -137,7 +137,7 @@ def test_same_outputs_as_the_behavioural_dsp_in_pysim(builds, name):
 @pytest.mark.parametrize("design", ["schlick", "pow"])
 def test_baselines_with_ecp5_multipliers(design):
     unit = design_unit(design, ECP5)
-    assert unit.options() == {"multiplier": "ecp5"}
+    assert unit.options() == {"multiplier": "ecp5", "registered_stall": False}
     assert V.simulation_models(verilog(unit)[0]) == [MODEL]
     report = V.cosim_exhaustive(unit, backpressure=0.3, gaps=0.2, seed=3)
     assert report.ok, report.summary()
