@@ -10,7 +10,7 @@ from .datapath import evaluate
 from .reference import seed_exact
 
 __all__ = ["ErrorBound", "error_ulp", "error_bound", "lit_inputs", "lit_lengths",
-           "check_measurable", "EXHAUSTIVE_LIMIT", "MARGIN_BITS"]
+           "check_measurable", "enumerable", "EXHAUSTIVE_LIMIT", "MARGIN_BITS"]
 
 
 #: :func:`error_bound` enumerates every input when at most this many of them are lit (t > 0):
@@ -129,8 +129,15 @@ def _lit_pairs(config, n_block):
     return d, n
 
 
+def enumerable(config, limit=EXHAUSTIVE_LIMIT):
+    """Whether :func:`error_bound` enumerates every input of ``config`` (at most ``limit`` of
+    them lit), rather than sampling."""
+    return config.n.word_bits <= 40 and lit_inputs(config) <= limit
+
+
 @functools.lru_cache(maxsize=64)
-def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0):
+def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0,
+                stop_at=None):
     """Measure a configuration's error against the exact function.
 
     When at most ``limit`` inputs are lit (:func:`lit_inputs`), every cos code (those outside
@@ -141,6 +148,11 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0)
     against a literal enumeration of every input of the default configuration.
 
     Otherwise ``samples`` pairs are drawn uniformly with the given ``seed``.
+
+    With ``stop_at``, an enumeration stops after the first block of inputs (a few million)
+    whose largest error reaches ``stop_at`` ulp: the result then covers the inputs evaluated
+    so far, ``exhaustive`` is False and ``max_ulp >= stop_at`` (a refutation, as a search
+    needs). If no block reaches it, the result is the same as without ``stop_at``.
 
     Returns
     -------
@@ -153,7 +165,7 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0)
     worst = (-1.0, 0, 0)
     total_error = 0.0
     count = evaluated = 0
-    if config.n.word_bits <= 40 and lit_inputs(config) <= limit:
+    if enumerable(config, limit):
         one = config.cos.one
         # How many cos codes share d = 0 (c >= 1) and d = 1 (c <= 0).
         weight_top = config.cos.max_code - one + 1
@@ -174,8 +186,12 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0)
             weights = np.where(d == 0, weight_top, np.where(d == one, weight_bottom, 1))
             total_error += float(np.dot(err, weights))
             evaluated += err.size
-        count = total
-        exhaustive = True
+            count += int(weights.sum())
+            if stop_at is not None and worst[0] >= stop_at:
+                break
+        else:
+            count = total
+        exhaustive = count == total
     else:
         rng = np.random.default_rng(seed)
         one = config.cos.one

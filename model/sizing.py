@@ -30,9 +30,9 @@ import numpy as np
 
 from .config import DatapathConfig, Stage
 from .datapath import evaluate
-from .error import check_measurable, error_bound
+from .error import check_measurable, enumerable, error_bound
 from .reference import seed_exact
-from .fixed import FixedFormat, Rounding
+from .fixed import FixedFormat, Rounding, requantize
 from .targets import TARGETS, target as _target
 
 __all__ = ["SizingGoal", "Candidate", "SizingResult", "candidates",
@@ -123,11 +123,21 @@ class Candidate:
         if self.datapath is not None:
             return self.datapath
         base = goal.base_config()
-        return base.replace(
-            t=Stage(FixedFormat(False, self.t_frac + 1, self.t_frac), self.t_rounding),
-            squares=tuple(Stage(FixedFormat(False, f + 1, f), self.square_rounding)
-                          for f in self.square_fracs),
-            out=Stage(base.out.fmt, self.out_rounding))
+        return base.replace(t=_stage(self.t_frac, self.t_rounding),
+                            squares=tuple(_stage(f, self.square_rounding)
+                                          for f in self.square_fracs),
+                            out=_out_stage(base.out.fmt, self.out_rounding))
+
+
+@functools.lru_cache(maxsize=None)
+def _stage(frac, rounding):
+    """A stage of ``frac`` fraction bits holding 1.0 (stages are immutable: shared)."""
+    return Stage(FixedFormat(False, frac + 1, frac), rounding)
+
+
+@functools.lru_cache(maxsize=None)
+def _out_stage(fmt, rounding):
+    return Stage(fmt, rounding)
 
 
 def _rounding_error(rounding, from_frac, to_frac):
@@ -185,18 +195,36 @@ def cost(config, target=None):
     (:func:`dsp_blocks` of each of :func:`multipliers`). Multiplications by a constant are
     not counted.
     """
+    return _cost(_width_cost(config, target),
+                 (config.t.rounding,) + tuple(s.rounding for s in config.squares)
+                 + (config.out.rounding,))
+
+
+def _width_cost(config, target):
+    """The part of :func:`cost` that depends on the formats alone, not on the roundings."""
     widths = multipliers(config)
     bits = sum(a + b for a, b in widths)
     stage_bits = config.t.fmt.word_bits + sum(s.fmt.word_bits for s in config.squares)
-    adders = sum(s.rounding is Rounding.NEAREST
-                 for s in (config.t,) + config.squares + (config.out,))
     if target is None:
-        return (bits, stage_bits, adders)
-    return (sum(dsp_blocks(a, b, target) for a, b in widths), bits, stage_bits, adders)
+        return (bits, stage_bits)
+    return (sum(dsp_blocks(a, b, target) for a, b in widths), bits, stage_bits)
+
+
+def _cost(width_cost, roundings):
+    """:func:`cost` from :func:`_width_cost` and the roundings (:class:`Rounding` or their
+    names) of t, the squarings and the output."""
+    names = tuple(getattr(r, "value", r) for r in roundings) \
+        if not isinstance(roundings[0], str) else roundings
+    return width_cost + (names.count(Rounding.NEAREST.value),)
 
 
 def candidates(goal):
-    """Every candidate of the search space, as :class:`Candidate` (unsorted)."""
+    """Every candidate of the search space, as :class:`Candidate` (unsorted).
+
+    Their configurations are built when first asked for (:meth:`Candidate.config`): the
+    costs need only one configuration per choice of widths, since the roundings change no
+    format.
+    """
     base = goal.base_config()
     t_exact = base.t_full_format.frac_bits
     low = max(1, goal.out_frac - 1)
@@ -208,14 +236,20 @@ def candidates(goal):
                                                              goal.squarings):
             out_roundings = goal.roundings if goal.out_frac < fracs[-1] or \
                 base.normalization.enabled else goal.roundings[:1]
+            widths = _width_cost(Candidate((), t_frac, fracs, t_roundings[0], goal.roundings[0],
+                                           out_roundings[0]).config(goal), goal.target)
             for t_rounding, square_rounding, out_rounding in itertools.product(
                     t_roundings, goal.roundings, out_roundings):
-                candidate = Candidate((), t_frac, fracs, t_rounding, square_rounding,
-                                      out_rounding)
-                config = candidate.config(goal)
-                result.append(Candidate(cost(config, goal.target), t_frac, fracs,
-                                        t_rounding, square_rounding, out_rounding, config))
+                roundings = (t_rounding,) + (square_rounding,) * len(fracs) + (out_rounding,)
+                result.append(Candidate(_cost(widths, roundings), t_frac, fracs,
+                                        t_rounding, square_rounding, out_rounding))
     return result
+
+
+def _order(candidate):
+    """The key of :class:`Candidate`'s order (its compared fields), for a fast sort."""
+    return (candidate.cost, candidate.t_frac, candidate.square_fracs, candidate.t_rounding,
+            candidate.square_rounding, candidate.out_rounding)
 
 
 @dataclass(frozen=True)
@@ -263,7 +297,17 @@ class _Witnesses:
     The exact value does not depend on the internal widths, so it is computed once per input.
     A small set is tried first, since most candidates that fail do so on a few inputs; the
     worst input of every enumerated failure joins it.
+
+    Candidates share their first stages (the same t, the same first squarings): on the
+    witnesses, each stage's codes are computed once per distinct prefix of stages and kept
+    (:meth:`outputs`), so that trying a candidate costs a few NumPy operations on small
+    arrays rather than a call of :func:`~fxshade.model.evaluate`. :meth:`check` compares
+    the two on a candidate.
     """
+
+    #: Stages whose codes are kept, per set (t is stage 0): every one but the last on the
+    #: small set; on the large one t and the first squaring (their codes take memory).
+    KEEP = (None, 2)
 
     def __init__(self, config, seed=0, count=1 << 14, first=256):
         rng = np.random.default_rng(seed)
@@ -274,18 +318,69 @@ class _Witnesses:
         cos = config.cos.one - (rng.random(count) * d_max).astype(np.int64)
         self.sets = [[cos[:first], n[:first]], [cos[first:], n[first:]]]
         self.exact = [seed_exact(c, k, config) for c, k in self.sets]
+        self._reset(config, 0)
+        self._reset(config, 1)
+
+    def _reset(self, config, which):
+        """t at its full precision on set ``which``, and an empty cache of its stages."""
+        if not hasattr(self, "_t_full"):
+            self._t_full, self._stages = [None, None], [None, None]
+        cos, n = self.sets[which]
+        one_t = config.t_full_format.one
+        d = config.cos.one - np.clip(cos, 0, config.cos.one)
+        self._t_full[which] = one_t - np.minimum(d * n, one_t)
+        self._stages[which] = {}
 
     def add(self, cos_code, n_code, config):
         small = self.sets[0]
         small[0] = np.append(small[0], cos_code)
         small[1] = np.append(small[1], n_code)
         self.exact[0] = seed_exact(small[0], small[1], config)
+        self._reset(config, 0)
+
+    @staticmethod
+    def _shared(config):
+        """Whether :meth:`outputs` may compute ``config`` by its stages: no normalization,
+        and every square well inside ``int64``."""
+        fracs = [config.t.fmt.frac_bits] + [s.fmt.frac_bits for s in config.squares]
+        return (not config.normalization.enabled and 2 * max(fracs) + 2 < 63
+                and config.cos.word_bits + config.n.word_bits < 62
+                and config.t_full_format.word_bits < 62)
+
+    def outputs(self, config, which):
+        """The output codes of ``config`` on set ``which``, as :func:`evaluate` gives them."""
+        cos, n = self.sets[which]
+        if not self._shared(config):
+            return evaluate(cos, n, config, threads=1)
+        stages, keep = self._stages[which], self.KEEP[which]
+        x, frac = self._t_full[which], config.t_full_format.frac_bits
+        key = ()
+        for i, stage in enumerate((config.t,) + config.squares):
+            key += (stage.fmt.frac_bits, stage.rounding)
+            codes = stages.get(key)
+            if codes is None:
+                codes = requantize(x if i == 0 else x * x, frac if i == 0 else 2 * frac,
+                                   stage.fmt.frac_bits, stage.rounding)
+                if keep is None or i < keep:
+                    if i < config.squarings:  # the last squaring is never shared
+                        stages[key] = codes
+            x, frac = codes, stage.fmt.frac_bits
+        return requantize(x, frac, config.out.fmt.frac_bits, config.out.rounding)
+
+    def check(self, config):
+        """Raise an AssertionError unless :meth:`outputs` equals :func:`evaluate` on every
+        witness of ``config``."""
+        for which, (cos, n) in enumerate(self.sets):
+            if not np.array_equal(self.outputs(config, which),
+                                  evaluate(cos, n, config, threads=1)):
+                raise AssertionError(f"the shared-stage witnesses differ from evaluate for "
+                                     f"{config!r}")
 
     def max_ulp(self, config):
         """The largest error over the witnesses, stopping at the first set that fails."""
         worst = 0.0
-        for (cos, n), exact in zip(self.sets, self.exact):
-            y = config.out.fmt.to_float(evaluate(cos, n, config, threads=1))
+        for which, exact in enumerate(self.exact):
+            y = config.out.fmt.to_float(self.outputs(config, which))
             worst = max(worst, float(np.abs(y - exact).max()) * 2.0 ** config.out.fmt.frac_bits)
             yield worst
 
@@ -314,29 +409,37 @@ def design(goal, alternatives=1):
     """
     if isinstance(alternatives, bool) or not isinstance(alternatives, int) or alternatives < 1:
         raise ValueError(f"alternatives must be an int >= 1, not {alternatives!r}")
-    space = sorted(candidates(goal))
-    certain = next((c for c in space
-                    if analytic_bound(c.config(goal)) < goal.max_error_ulp), None)
-    visit = space if certain is None else [c for c in space if c <= certain]
+    space = sorted(candidates(goal), key=_order)
+    configs = {}
+
+    def config_of(index):
+        if index not in configs:
+            configs[index] = space[index].config(goal)
+        return configs[index]
+    certain = next((i for i in range(len(space))
+                    if analytic_bound(config_of(i)) < goal.max_error_ulp), None)
+    visit = len(space) if certain is None else certain + 1
     witnesses = _Witnesses(goal.base_config())
     rejected = enumerated = 0
     found = []
-    for candidate in visit:
-        config = candidate.config(goal)
+    for index in range(visit):
+        candidate, config = space[index], config_of(index)
         if not all(_meets(goal, worst) for worst in witnesses.max_ulp(config)):
             rejected += 1
             continue
-        bound = error_bound(config)
-        enumerated += 1
-        if not bound.exhaustive:
+        witnesses.check(config)
+        if not enumerable(config):
             raise ValueError(f"out_frac={goal.out_frac} with cos_frac={goal.cos_frac} and "
                              f"n_bits={goal.n_bits} has too many inputs to enumerate; "
                              f"lower cos_frac or n_bits")
-        if _meets(goal, bound.max_ulp):
+        # A failing candidate is enumerated only until a block of inputs misses the target.
+        bound = error_bound(config, stop_at=goal.max_error_ulp)
+        enumerated += 1
+        if bound.exhaustive and _meets(goal, bound.max_ulp):
             found.append(SizingResult(
                 goal=goal, config=config, bound=bound, analytic_ulp=analytic_bound(config),
                 cost=candidate.cost, searched=len(space),
-                pruned_by_bound=len(space) - len(visit), rejected_by_witness=rejected,
+                pruned_by_bound=len(space) - visit, rejected_by_witness=rejected,
                 enumerated=enumerated))
             if len(found) == alternatives:
                 break

@@ -249,13 +249,15 @@ def run(args):
         if args.synth:
             note_first_yosys("fxshade design")
         pipeline = _pipeline(args)
+        # Widest first: a width's search takes about twice the time of the next narrower
+        # one, so the workers, given the widest first, finish together.
         points = [(_goal(args, f), args.synth, args.workdir, pipeline)
-                  for f in range(args.first, args.last + 1)]
+                  for f in range(args.last, args.first - 1, -1)]
         with progress_bar(len(points), "fxshade design: table", unit="width") as bar:
             def step(point, row):
                 bar.set_postfix_str(f"out_frac {point[0].out_frac} done", refresh=False)
                 bar.update()
-            rows = map_points(_row, points, args.jobs, on_result=step)
+            rows = map_points(_row, points, args.jobs, on_result=step)[::-1]
         if args.json:
             print(json.dumps(rows, indent=2, sort_keys=True))
         else:
