@@ -115,18 +115,56 @@ def lit_inputs(config):
     return int(lit_lengths(config, _n_codes(config)).sum())
 
 
-def _lit_pairs(config, n_block):
+def _lit_pairs(config, n_block, lengths=None):
     """Every (d, n) with ``t > 0`` for the n codes of ``n_block``, as ``(d, n)`` arrays.
 
     Where ``t = 0`` (``d n >= 1.0`` at t's full precision) the output is exactly 0 and so is
-    the exact value: those inputs have no error and need not be evaluated.
+    the exact value: those inputs have no error and need not be evaluated. ``lengths`` is
+    :func:`lit_lengths` of the block, if known.
     """
-    lengths = lit_lengths(config, n_block)
+    if lengths is None:
+        lengths = lit_lengths(config, n_block)
     n = np.repeat(n_block, lengths)
     # d counts 0, 1, ... within each n's run.
     starts = np.cumsum(lengths) - lengths
-    d = np.arange(len(n), dtype=np.int64) - np.repeat(starts, lengths)
+    d = np.arange(len(n), dtype=np.int64)
+    d -= np.repeat(starts, lengths)
     return d, n
+
+
+def _lit_inputs(config, n_block, lengths):
+    """The ``(cos, n)`` codes of :func:`_lit_pairs` (``cos = 1 - d``), built by two running
+    sums: within each n's run cos steps down by one from 1.0; at a run's start n steps to
+    the next code and cos back up to 1.0."""
+    size = int(lengths.sum())
+    starts = (np.cumsum(lengths) - lengths)[1:]
+    n = np.zeros(size, dtype=np.int64)
+    n[0] = n_block[0]
+    n[starts] = np.diff(n_block)
+    np.cumsum(n, out=n)
+    cos = np.full(size, -1, dtype=np.int64)
+    cos[0] = config.cos.one
+    cos[starts] = lengths[:-1] - 1
+    np.cumsum(cos, out=cos)
+    return cos, n
+
+
+def _block_error(cos, n, config):
+    """:func:`error_ulp` of lit inputs (``0 <= cos <= 1``), the same values computed a
+    cache-sized chunk at a time after one :func:`~fxshade.model.evaluate` call."""
+    from .datapath import CHUNK
+    y = evaluate(cos, n, config)
+    err = np.empty(y.size, dtype=np.float64)
+    frac = config.out.fmt.frac_bits
+    scale = float(1 << frac)
+    for start in range(0, y.size, CHUNK):
+        out = err[start:start + CHUNK]
+        np.ldexp(y[start:start + CHUNK].astype(np.float64), -frac, out=out)
+        np.subtract(out, seed_exact(cos[start:start + CHUNK], n[start:start + CHUNK], config),
+                    out=out)
+        np.abs(out, out=out)
+        np.multiply(out, scale, out=out)
+    return err
 
 
 def enumerable(config, limit=EXHAUSTIVE_LIMIT):
@@ -177,16 +215,22 @@ def error_bound(config=None, *, limit=EXHAUSTIVE_LIMIT, samples=1 << 24, seed=0,
         bounds = np.unique(np.concatenate([[0], np.minimum(cuts + 1, len(n_codes)),
                                             [len(n_codes)]]))
         for start, stop in zip(bounds[:-1], bounds[1:]):
-            d, n = _lit_pairs(config, n_codes[start:stop])
-            cos = one - d
-            err = error_ulp(cos, n, config)
+            block = n_codes[start:stop]
+            lengths = lit_lengths(config, block)
+            cos, n = _lit_inputs(config, block, lengths)
+            err = _block_error(cos, n, config)
             index = int(np.argmax(err))
             if err[index] > worst[0]:
                 worst = (float(err[index]), int(cos[index]), int(n[index]))
-            weights = np.where(d == 0, weight_top, np.where(d == one, weight_bottom, 1))
+            # Each n's run starts at d = 0; a run that reaches d = 1 (c = 0) ends there.
+            ends = np.cumsum(lengths)
+            weights = np.ones(err.size, dtype=np.int64)
+            weights[ends - lengths] = weight_top
+            weights[ends[lengths == one + 1] - 1] = weight_bottom
             total_error += float(np.dot(err, weights))
             evaluated += err.size
-            count += int(weights.sum())
+            count += err.size + (weight_top - 1) * len(block) \
+                + (weight_bottom - 1) * int(np.count_nonzero(lengths == one + 1))
             if stop_at is not None and worst[0] >= stop_at:
                 break
         else:
