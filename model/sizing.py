@@ -19,6 +19,14 @@ The search is exact over that space:
    witnesses.
 
 The printed bound is thus a maximum measured over every input, not an estimate.
+
+What makes it fast (``fxshade design --table`` runs every width from 8 to 24): configurations
+are built only for the candidates visited, costs once per choice of widths; on the witnesses
+each stage is computed once for every candidate that shares it (checked against
+:func:`~fxshade.model.evaluate` before each enumeration); a failing candidate's enumeration
+stops at its first block of inputs over the target (``error_bound(stop_at=...)``), so that
+only the answer is enumerated in full. None of this changes the answer or its bound: a
+candidate is rejected only on inputs where it misses the target.
 """
 
 import functools
@@ -263,7 +271,9 @@ class SizingResult:
     searched: int  #: candidates in the space
     pruned_by_bound: int  #: dearer than the cheapest analytically certain candidate
     rejected_by_witness: int
-    enumerated: int  #: candidates whose every input was evaluated
+    #: candidates whose inputs were enumerated (a failing one until a block of inputs missed
+    #: the target; the answer over every input)
+    enumerated: int
     alternatives: tuple = ()  #: further proven results, dearer, cheapest first
 
     def to_dict(self):

@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -188,3 +189,44 @@ def test_dsp_blocks_use_the_target_widths(name, monkeypatch):
     config = DatapathConfig()
     expected = sum(dsp_blocks(a, b, name) for a, b in multipliers(config))
     assert cost(config, name)[0] == expected
+
+
+def _recorded_table_cases():
+    path = Path(__file__).parent / "data" / "design_table_rows.json"
+    cases = json.loads(path.read_text())["cases"]
+    return [pytest.param(case["args"], case["rows"], id=" ".join(case["args"]),
+                         marks=[pytest.mark.slow] if case["slow"] else [])
+            for case in cases]
+
+
+@pytest.mark.parametrize("args, expected", _recorded_table_cases())
+def test_table_rows_equal_the_recorded_ones(args, expected, capsys):
+    # Recorded from the search before its speed-up: the same configuration, the same proven
+    # error and the same search counts for every width.
+    assert main(["design", "--table", "--jobs", "1", "--json"] + args) == 0
+    assert json.loads(capsys.readouterr().out) == expected
+
+
+@pytest.mark.parametrize("goal", [SizingGoal(out_frac=6, n_bits=5, max_guard=4),
+                                  SizingGoal(out_frac=5, n_bits=4, n_frac=1, squarings=3,
+                                             max_guard=3)])
+def test_shared_stage_witnesses_equal_evaluate(goal):
+    from fxshade.model.sizing import _Witnesses
+    witnesses = _Witnesses(goal.base_config(), count=600, first=100)
+    witnesses.add(goal.base_config().cos.one, 3, goal.base_config())
+    space = candidates(goal)
+    rng = np.random.default_rng(1)
+    for index in rng.choice(len(space), 300, replace=False):
+        witnesses.check(space[index].config(goal))  # raises if they differ
+
+
+def test_error_bound_stops_at_a_block_over_the_target():
+    from fxshade.model import error_bound
+    config = DatapathConfig.from_widths(cos_frac=16, n_bits=10, internal_frac=16, out_frac=16,
+                                        rounding="truncate")
+    full = error_bound(config)
+    assert full.exhaustive and full.max_ulp > 1
+    stopped = error_bound(config, stop_at=1.0)
+    assert not stopped.exhaustive and 1.0 <= stopped.max_ulp <= full.max_ulp
+    assert stopped.evaluated < full.evaluated
+    assert error_bound(config, stop_at=full.max_ulp + 1) == full
