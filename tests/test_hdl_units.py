@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from amaranth.hdl import Fragment
 
 from fxshade.hdl.unit import port_roles
 from fxshade.hdl.units import (DESIGNS, Lobe, Pow, Schlick, design_unit, lyon_config,
@@ -144,7 +145,9 @@ def test_design_unit_takes_the_stall_from_the_lobe_pipeline():
         assert unit.latency == design_unit(design, REGISTERED_ECP5.replace(
             pipeline=Pipeline(multiplier="ecp5", split_adders=True))).latency
         assert unit_from_dict(json.loads(json.dumps(unit.to_dict()))) == unit
-    assert design_unit("pow", REGISTERED).component().registered_stall is True
+    component = design_unit("pow", REGISTERED).component()
+    assert component.registered_stall is True
+    Fragment.get(component, None)  # used: no UnusedElaboratable warning
 
 
 _FLIP_FLOP_PREFIXES = ("$_DFF", "$_SDFF", "$_DFFSR", "$_ALDFF", "$_DLATCH")
