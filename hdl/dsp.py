@@ -30,7 +30,7 @@ from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from fxshade.model.targets import MULTIPLIER_MAPPINGS, target as _target
+from fxshade.model.targets import MULTIPLIER_MAPPINGS, PLAIN_MAPPINGS, target as _target
 from fxshade.model.tiling import square_plan
 
 from .fixed import name_unused
@@ -41,8 +41,9 @@ __all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency",
 
 
 #: The mappings :class:`Multiplier` builds (of :data:`fxshade.model.targets.MULTIPLIER_MAPPINGS`;
-#: ``ice40`` products are generic ones, its squares :func:`rows_square`).
-MULTIPLIER_TARGETS = tuple(name for name in MULTIPLIER_MAPPINGS if name != "ice40")
+#: ``ice40`` and ``xilinx`` products are generic ones, their squares :func:`rows_square`).
+MULTIPLIER_TARGETS = tuple(name for name in MULTIPLIER_MAPPINGS
+                           if name == "generic" or name not in PLAIN_MAPPINGS)
 
 _ECP5 = _target("ecp5")
 

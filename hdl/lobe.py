@@ -210,8 +210,9 @@ class LobeUnit(wiring.Component):
                 assert len(b) == spec.b_width, (name, len(b), spec)
                 if pipeline.multiplier == "generic":
                     return a * b
-                if pipeline.multiplier == "ice40":
-                    return rows_square(a, "ice40") if spec.square else a * b
+                if pipeline.multiplier in PLAIN_MAPPINGS:
+                    # ice40, xilinx: inferred products, squares by the target's plan.
+                    return rows_square(a, pipeline.multiplier) if spec.square else a * b
                 if spec.square:
                     # One DSP block and fabric rows where the target's plan allows it.
                     multiplier = square_multiplier(len(a), target=pipeline.multiplier,

@@ -274,8 +274,8 @@ def design_unit(design, config=None):
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, not {design!r}")
     # The baselines' products are plain under the ice40 mapping: it changes only squares.
-    multiplier = {"ice40": "generic"}.get(config.pipeline.multiplier,
-                                          config.pipeline.multiplier)
+    multiplier = "generic" if config.pipeline.multiplier in PLAIN_MAPPINGS else \
+        config.pipeline.multiplier
     options = {"multiplier": multiplier, "registered_stall": config.pipeline.registered_stall}
     if design == "lobe":
         return Lobe(config)

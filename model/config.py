@@ -168,9 +168,10 @@ class Pipeline:
         How the multiplications of two variables (``d * n``, the squarings, ``y * (n + A)``)
         are built: ``"generic"``, ``a * b`` that synthesis maps as it likes; ``"ecp5"``,
         MULT18X18D blocks with their internal registers (:class:`fxshade.hdl.dsp.Multiplier`),
-        whose latency adds to the unit's; ``"ice40"``, as generic but every square as one
-        16 x 16 product and fabric rows (:func:`fxshade.hdl.dsp.rows_square`), so that
-        synthesis infers one SB_MAC16 per square.
+        whose latency adds to the unit's; ``"ice40"`` or ``"xilinx"``, as generic but every
+        square as one product of the target's block width and fabric rows
+        (:func:`fxshade.hdl.dsp.rows_square`), so that synthesis infers one SB_MAC16 or
+        DSP48E1 per square.
     split_adders : bool
         A register column before the output rounding, so that its carry chain does not share a
         column with the one before it (the rounding of the last squaring, or the products of

@@ -152,12 +152,13 @@ def target(name):
 
 #: How the RTL builds a multiplication of two variables: ``generic`` (``a * b``, mapped by
 #: synthesis), ``ecp5`` (MULT18X18D with its registers; squares on one block and fabric rows)
-#: or ``ice40`` (``a * b`` as generic, but squares by the iCE40 plan: one inferred 16x16
-#: product, SB_MAC16, and fabric rows, in the same column).
-MULTIPLIER_MAPPINGS = ("generic", "ecp5", "ice40")
+#: or ``ice40`` / ``xilinx`` (``a * b`` as generic, but squares by that target's plan: one
+#: inferred product of the block's width, SB_MAC16 16x16 or DSP48E1 17x17 unsigned, and fabric
+#: rows, in the same column).
+MULTIPLIER_MAPPINGS = ("generic", "ecp5", "ice40", "xilinx")
 
 #: The mappings whose Verilog is plain (inferred products): simulatable without vendor models.
-PLAIN_MAPPINGS = ("generic", "ice40")
+PLAIN_MAPPINGS = ("generic", "ice40", "xilinx")
 
 #: Operand width of the lone multiplier, the Fmax reference of the synthesis reports: one
 #: ECP5 MULT18X18D.

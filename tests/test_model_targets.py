@@ -12,7 +12,7 @@ def test_families_and_their_dsp_blocks():
         "xilinx": ("DSP48E1", (24, 17))}
     assert target("ecp5").dsp_registers == ("input", "pipeline", "output")
     assert LONE_MULTIPLIER_BITS == 18
-    assert MULTIPLIER_MAPPINGS == ("generic", "ecp5", "ice40")
+    assert MULTIPLIER_MAPPINGS == ("generic", "ecp5", "ice40", "xilinx")
 
 
 def test_devices_capacities_and_defaults():

@@ -271,11 +271,12 @@ def test_exhaustive_default_benchmark(capsys):
     assert report.vectors == 1 << 28
 
 
-def test_the_ice40_mapping_cosimulates_exhaustively():
-    """Squares by the iCE40 plan (a 16 x 16 product and 5 rows at these widths) are plain
-    Verilog: every input, bit-exact, under backpressure and gaps."""
+@pytest.mark.parametrize("mapping", ["ice40", "xilinx"])
+def test_the_plain_square_mappings_cosimulate_exhaustively(mapping):
+    """Squares by the iCE40 or Xilinx plan (a 16 x 16 or 17 x 17 product and 5 or 4 rows at
+    these widths) are plain Verilog: every input, bit-exact, under backpressure and gaps."""
     config = DatapathConfig.from_widths(cos_frac=10, n_bits=6, internal_frac=20, out_frac=10,
-                                        pipeline=Pipeline(multiplier="ice40"))
+                                        pipeline=Pipeline(multiplier=mapping))
     assert [mul.a_width for mul in config.multiplications() if mul.square] == [15, 21, 21, 21]
     report = V.cosim_exhaustive(config, backpressure=0.2, gaps=0.1)
     assert report.ok and report.vectors == 2 ** 12 * 64

@@ -66,7 +66,8 @@ def add_pipeline_arguments(parser):
                        help="multiplications of two variables as inferred a * b (generic, "
                             "default); as ECP5 MULT18X18D blocks with their registers, each "
                             "square on one block and fabric rows (ecp5); or as generic with "
-                            "each square one inferred 16x16 product and fabric rows (ice40); "
+                            "each square one inferred product of the block's width and fabric "
+                            "rows (ice40: 16x16, xilinx: 17x17); "
                             "the baselines' multiplications too")
     group.add_argument("--split-adders", action="store_const", const=True,
                        help="register columns before the output rounding and the clamp of t "
