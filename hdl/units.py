@@ -20,6 +20,11 @@ __all__ = ["Lobe", "Schlick", "Pow", "DESIGNS", "design_unit", "lyon_config", "u
            "unit_from_sidecar"]
 
 
+#: The multiplier mappings of the baselines' own multipliers (the plain square mappings,
+#: ice40 and xilinx, change only squares: the baselines take them as generic).
+BASELINE_MAPPINGS = tuple(name for name in MULTIPLIER_MAPPINGS
+                          if name == "generic" or name not in PLAIN_MAPPINGS)
+
 #: The designs of the lobe family that :func:`design_unit` builds, in the order of reports.
 DESIGNS = ("lobe", "lyon8", "lyon32", "schlick", "pow")
 
@@ -156,8 +161,8 @@ class _Baseline(_CosNUnit):
 
     def __init__(self, config=None, *, multiplier="generic", registered_stall=False):
         super().__init__(config)
-        if multiplier not in MULTIPLIER_MAPPINGS:
-            raise ValueError(f"multiplier must be one of {', '.join(MULTIPLIER_MAPPINGS)}, "
+        if multiplier not in BASELINE_MAPPINGS:
+            raise ValueError(f"multiplier must be one of {', '.join(BASELINE_MAPPINGS)}, "
                              f"not {multiplier!r}")
         if not isinstance(registered_stall, bool):
             raise ValueError(f"registered_stall must be a bool, not {registered_stall!r}")
