@@ -30,7 +30,7 @@ from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from fxshade.model.targets import MULTIPLIER_MAPPINGS, PLAIN_MAPPINGS, target as _target
+from fxshade.model.targets import MULTIPLIER_BUILDS, target as _target
 from fxshade.model.tiling import square_plan
 
 from .fixed import name_unused
@@ -40,10 +40,8 @@ __all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency",
            "ECP5_DSP_LATENCY"]
 
 
-#: The mappings :class:`Multiplier` builds (of :data:`fxshade.model.targets.MULTIPLIER_MAPPINGS`;
-#: ``ice40`` and ``xilinx`` products are generic ones, their squares :func:`rows_square`).
-MULTIPLIER_TARGETS = tuple(name for name in MULTIPLIER_MAPPINGS
-                           if name == "generic" or name not in PLAIN_MAPPINGS)
+#: The mappings :class:`Multiplier` builds (:data:`fxshade.model.targets.MULTIPLIER_BUILDS`).
+MULTIPLIER_TARGETS = MULTIPLIER_BUILDS
 
 _ECP5 = _target("ecp5")
 
@@ -93,6 +91,18 @@ def multiplier_latency(a_width, b_width, target="generic", input_regs=0, output_
 def _square_row_levels(rows):
     """Registered levels of the squarer's fabric part: the gated rows, then their adder tree."""
     return 1 + (rows - 1).bit_length() if rows else 0
+
+
+def _square_rows(a, rows):
+    """The rows of ``aL (aH 2**(k + 1) + aL)`` for ``a = aH 2**k + aL``, ``k = rows``: row
+    ``i`` (to be shifted by ``i``) is ``aH 2**(k + 1) + aL``, which is wires, where bit ``i``
+    of ``aL`` is set, else 0."""
+    low = a[:rows]
+    wired = Cat(low, C(0, 1), a[rows:])
+    # An AND with the bit, not a multiplexer to 0: Yosys would make the latter a row
+    # register's synchronous reset, which on ECP5 shares a LUT with the stall's clock enable
+    # and lengthens the stall's path.
+    return [wired & low[index].replicate(len(a) + 1) for index in range(rows)]
 
 
 def square_latency(width, target="ecp5", split_adders=False):
@@ -428,16 +438,10 @@ class Squarer(Multiplier):
         if not rows:
             m.d.comb += self.p.eq(square)
             return m
-        low = self.a[:rows]
-        # aH 2**(k + 1) + aL: wires.
-        wired = Cat(low, C(0, 1), high)
         terms = []
-        for index in range(rows):
+        for index, row in enumerate(_square_rows(self.a, rows)):
             gated = Signal(width + 1, name=f"row{index}")
-            # An AND with the bit, not a multiplexer to 0: Yosys would make the latter the
-            # row register's synchronous reset, which on ECP5 shares a LUT with the stall's
-            # clock enable and lengthens the stall's path.
-            m.d.comb += gated.eq(wired & low[index].replicate(width + 1))
+            m.d.comb += gated.eq(row)
             terms.append((self._register(m, gated, f"row{index}_reg"), index))
         level = 1
         while len(terms) > 1:
@@ -489,10 +493,8 @@ def rows_square(a, target):
     plan = square_plan(width, target)
     if not plan.squarer or not plan.rows:
         return a * a
-    rows = plan.rows
-    low, high = a[:rows], a[rows:]
-    wired = Cat(low, C(0, 1), high)
-    total = (high * high) << (2 * rows)
-    for index in range(rows):
-        total = total + ((wired & low[index].replicate(width + 1)) << index)
+    high = a[plan.rows:]
+    total = (high * high) << (2 * plan.rows)
+    for index, row in enumerate(_square_rows(a, plan.rows)):
+        total = total + (row << index)
     return total[:2 * width]

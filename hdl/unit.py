@@ -122,8 +122,9 @@ class Unit:
         """Whether the emitted Verilog simulates without vendor models (no DSP primitives)."""
         return True
 
-    def _evaluate(self, inputs):
-        """``{field: codes}`` of the outputs for checked ``inputs`` (abstract)."""
+    def _evaluate(self, inputs, threads=None):
+        """``{field: codes}`` of the outputs for checked ``inputs``, on up to ``threads``
+        threads where the model can use several (abstract)."""
         raise NotImplementedError
 
     def component(self, *, behavioural_dsp=False):
@@ -187,15 +188,16 @@ class Unit:
                              f"{ {field: len(codes) for field, codes in checked.items()} }")
         return checked
 
-    def evaluate(self, inputs):
-        """The bit-accurate outputs: ``{field: int64 codes}`` for ``{field: codes}`` inputs.
+    def evaluate(self, inputs, *, threads=None):
+        """The bit-accurate outputs: ``{field: int64 codes}`` for ``{field: codes}`` inputs;
+        ``threads`` caps the threads of a model that uses several (default: the cores).
 
         Raises
         ------
         ValueError
             As :meth:`check_inputs`.
         """
-        return self._evaluate(self.check_inputs(inputs))
+        return self._evaluate(self.check_inputs(inputs), threads)
 
     def output_format(self):
         """The format of the only output; raises ValueError for a unit with several."""

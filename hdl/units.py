@@ -12,18 +12,13 @@ from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schl
 from fxshade.model.inputs import corner_cos_n, exhaustive_cos_n_blocks, random_cos_n, \
     uniform_cos_n
 
-from fxshade.model.targets import MULTIPLIER_MAPPINGS, PLAIN_MAPPINGS
+from fxshade.model.targets import MULTIPLIER_BUILDS, PLAIN_MAPPINGS
 
 from .unit import Unit
 
 __all__ = ["Lobe", "Schlick", "Pow", "DESIGNS", "design_unit", "lyon_config", "unit_from_dict",
            "unit_from_sidecar"]
 
-
-#: The multiplier mappings of the baselines' own multipliers (the plain square mappings,
-#: ice40 and xilinx, change only squares: the baselines take them as generic).
-BASELINE_MAPPINGS = tuple(name for name in MULTIPLIER_MAPPINGS
-                          if name == "generic" or name not in PLAIN_MAPPINGS)
 
 #: The designs of the lobe family that :func:`design_unit` builds, in the order of reports.
 DESIGNS = ("lobe", "lyon8", "lyon32", "schlick", "pow")
@@ -130,8 +125,8 @@ class Lobe(_CosNUnit):
         # fxshade/sim/verify/models.
         return self._config.pipeline.multiplier in PLAIN_MAPPINGS + ("ecp5",)
 
-    def _evaluate(self, inputs):
-        return {"y": evaluate(inputs["cos"], inputs.get("n"), self._config)}
+    def _evaluate(self, inputs, threads=None):
+        return {"y": evaluate(inputs["cos"], inputs.get("n"), self._config, threads=threads)}
 
     def component(self, *, behavioural_dsp=False):
         from .lobe import LobeUnit
@@ -161,8 +156,8 @@ class _Baseline(_CosNUnit):
 
     def __init__(self, config=None, *, multiplier="generic", registered_stall=False):
         super().__init__(config)
-        if multiplier not in BASELINE_MAPPINGS:
-            raise ValueError(f"multiplier must be one of {', '.join(BASELINE_MAPPINGS)}, "
+        if multiplier not in MULTIPLIER_BUILDS:
+            raise ValueError(f"multiplier must be one of {', '.join(MULTIPLIER_BUILDS)}, "
                              f"not {multiplier!r}")
         if not isinstance(registered_stall, bool):
             raise ValueError(f"registered_stall must be a bool, not {registered_stall!r}")
@@ -203,7 +198,7 @@ class Schlick(_Baseline):
         from .baselines import schlick_latency
         return schlick_latency(self._config, self._multiplier)
 
-    def _evaluate(self, inputs):
+    def _evaluate(self, inputs, threads=None):
         return {"y": schlick_evaluate(inputs["cos"], inputs["n"], self._config)}
 
     @property
@@ -233,7 +228,7 @@ class Pow(_Baseline):
         from .baselines import pow_latency
         return pow_latency(self._config, self._multiplier)
 
-    def _evaluate(self, inputs):
+    def _evaluate(self, inputs, threads=None):
         return {"y": pow_evaluate(inputs["cos"], inputs["n"], self._config)}
 
     @property

@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass
 
 __all__ = ["Target", "TARGETS", "target", "MULTIPLIER_MAPPINGS", "PLAIN_MAPPINGS",
-           "LONE_MULTIPLIER_BITS"]
+           "MULTIPLIER_BUILDS", "LONE_MULTIPLIER_BITS"]
 
 
 @dataclass(frozen=True)
@@ -159,6 +159,11 @@ MULTIPLIER_MAPPINGS = ("generic", "ecp5", "ice40", "xilinx")
 
 #: The mappings whose Verilog is plain (inferred products): simulatable without vendor models.
 PLAIN_MAPPINGS = ("generic", "ice40", "xilinx")
+
+#: The mappings :class:`fxshade.hdl.dsp.Multiplier` builds: generic, and those that instantiate
+#: primitives (the plain square mappings build their products as generic ones).
+MULTIPLIER_BUILDS = tuple(name for name in MULTIPLIER_MAPPINGS
+                          if name == "generic" or name not in PLAIN_MAPPINGS)
 
 #: Operand width of the lone multiplier, the Fmax reference of the synthesis reports: one
 #: ECP5 MULT18X18D.

@@ -73,7 +73,7 @@ class _Spec(Unit):
     def component(self, *, behavioural_dsp=False):
         return _Register(self.fickle)
 
-    def _evaluate(self, inputs):
+    def _evaluate(self, inputs, threads=None):
         return {"y": inputs["x"]}
 
 

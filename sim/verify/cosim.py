@@ -547,10 +547,7 @@ def _resolve(unit, build_, model_unit, cache_dir):
 def expected_outputs(model_unit, cos, n, threads=None):
     """The model's output codes for cos and n codes (n None without an n input)."""
     inputs = {"cos": cos} if n is None else {"cos": cos, "n": n}
-    if model_unit.kind == "lobe":
-        from fxshade.model import evaluate
-        return evaluate(cos, n, model_unit.config, threads=threads)
-    return model_unit.evaluate(inputs)["y"]
+    return model_unit.evaluate(inputs, threads=threads)["y"]
 
 
 def n_code_spread(unit, count=16):

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from fxshade.hdl.units import unit_from_sidecar
+from fxshade.sim.tools.benchrun import icarus_available
 from fxshade.model.errors import FxshadeError, ToolError
 
 from fxshade.sim.verify.vectors import hex_lines
@@ -24,11 +25,6 @@ from fxshade.sim.verify.cosim import (CosimReport, check_vectors, compare_chunk,
                                       expected_outputs, simulation_models)
 
 __all__ = ["icarus_available", "testbench", "simulate_icarus", "cosim_icarus"]
-
-
-def icarus_available():
-    """Whether ``iverilog`` and ``vvp`` are on PATH."""
-    return shutil.which("iverilog") is not None and shutil.which("vvp") is not None
 
 
 def _threshold(probability, name):
