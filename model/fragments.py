@@ -1,0 +1,188 @@
+"""Test inputs of the fragment-lighting unit: corner fragments and random ones, biased to where
+the output is hard.
+
+Uniform codes would mostly test the refusal of normals outside the length range and unlit
+fragments; :func:`random_fragments` draws normals of accepted lengths in every direction, light
+vectors mostly above the surface, half of the half vectors near the normal (where the highlight
+is, within the lobe's lit range ``(1 - cos) n < 16``) and a share of saturated colours.
+"""
+
+import itertools
+
+import numpy as np
+
+from .lighting import CHANNELS, check_fragments, lighting_fields
+
+__all__ = ["corner_fragments", "random_fragments", "quantize_directions"]
+
+_AXES = ("x", "y", "z")
+
+
+def _unit(vectors):
+    return vectors / np.linalg.norm(vectors, axis=-1, keepdims=True)
+
+
+def quantize_directions(vectors, fmt):
+    """Codes of ``fmt`` nearest to the float vectors (``(count, 3)``), saturated."""
+    return np.clip(np.rint(vectors * 2.0 ** fmt.frac_bits), fmt.min_code,
+                   fmt.max_code).astype(np.int64)
+
+
+def _random_directions(rng, count):
+    return _unit(rng.normal(size=(count, 3)))
+
+
+def _tilted(rng, axis, one_minus_cos):
+    """Unit vectors at ``acos(1 - one_minus_cos)`` from the unit vectors ``axis``, in a random
+    azimuth."""
+    other = _unit(np.cross(axis, _random_directions(rng, len(axis))))
+    cos = 1.0 - one_minus_cos
+    sin = np.sqrt(np.maximum(0.0, 1.0 - cos * cos))
+    return axis * cos[:, None] + other * sin[:, None]
+
+
+def _normals(rng, count, config):
+    fmt = config.normal_format
+    # Lengths kept inside the range by the quantization's reach (sqrt(3)/2 LSB).
+    margin = 1.0 * 2.0 ** -fmt.frac_bits
+    low = config.length_min + margin
+    high = max(low, config.length_max - margin)
+    lengths = rng.uniform(low, high, size=count)
+    lengths[: count // 8] = low
+    lengths[count // 8: count // 4] = high
+    rng.shuffle(lengths)
+    return _random_directions(rng, count) * lengths[:, None]
+
+
+def _assemble(normal_codes, lights, material, config):
+    """The input dict from ``(count, 3)`` normal codes, per-light ``(L, H, colour)`` code arrays
+    and ``{name: codes}`` of the material and ambient fields."""
+    inputs = {f"n{axis}": normal_codes[:, i] for i, axis in enumerate(_AXES)}
+    for light, (l_codes, h_codes, colour) in enumerate(lights):
+        inputs.update({f"l{light}{axis}": l_codes[:, i] for i, axis in enumerate(_AXES)})
+        inputs.update({f"h{light}{axis}": h_codes[:, i] for i, axis in enumerate(_AXES)})
+        inputs.update({f"lc{light}{c}": colour[:, i] for i, c in enumerate(CHANNELS)})
+    inputs.update(material)
+    formats, _ = lighting_fields(config)
+    return {name: np.ascontiguousarray(inputs[name], dtype=np.int64) for name in formats}
+
+
+def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
+    """``count`` random fragments of ``config``, as ``{field: int64 codes}``.
+
+    Normals in every direction with lengths across the accepted range (an eighth each at its
+    ends); each light's ``L`` above the surface for seven eighths of the fragments; ``H`` near
+    the normal for ``highlight_fraction`` of them (``(1 - N^.H) n`` uniform in [0, 20]), else
+    the half vector of ``L`` and a random viewer; colour codes uniform, a sixteenth of each
+    saturated at the largest code; ``n`` uniform in [0, n_max], an eighth each at 0 and n_max.
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
+        raise ValueError(f"count must be an int >= 0, not {count!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0, not {seed!r}")
+    if not 0 <= highlight_fraction <= 1:
+        raise ValueError(f"highlight_fraction must lie in [0, 1], not {highlight_fraction!r}")
+    count = int(count)
+    rng = np.random.default_rng(seed)
+    normal = _normals(rng, count, config)
+    normal_codes = quantize_directions(normal, config.normal_format)
+    axis = _unit(normal_codes.astype(np.float64))
+    n = rng.integers(0, config.n_max, size=count, endpoint=True)
+    n[: count // 8] = 0
+    n[count // 8: count // 4] = config.n_max
+    rng.shuffle(n)
+    c_max = config.colour_max
+
+    def colours(size):
+        codes = rng.integers(0, c_max, size=(size, 3), endpoint=True)
+        codes[rng.random(size) < 1 / 16] = c_max
+        return codes
+
+    lights = []
+    for _ in range(config.lights):
+        direction = _random_directions(rng, count)
+        above = np.sum(direction * axis, axis=1) < 0
+        flip = above & (rng.random(count) < 7 / 8)
+        direction[flip] = -direction[flip]
+        viewer = _random_directions(rng, count)
+        half = _unit(direction + viewer + 1e-9 * axis)
+        near = rng.random(count) < highlight_fraction
+        spread = rng.uniform(0.0, 20.0, size=count) / np.maximum(n, 1)
+        half[near] = _tilted(rng, axis[near], np.minimum(spread[near], 2.0))
+        fmt = config.direction_format
+        lights.append((quantize_directions(direction, fmt), quantize_directions(half, fmt),
+                       colours(count)))
+    material = {}
+    for name in ("ka", "kd", "ks", "la"):
+        codes = colours(count)
+        material.update({f"{name}{c}": codes[:, i] for i, c in enumerate(CHANNELS)})
+    material["n"] = n
+    inputs = _assemble(normal_codes, lights, material, config)
+    check_fragments(inputs, config)
+    return inputs
+
+
+def _normal_at(direction, length, config):
+    """The codes of the normal ``direction * length``, nudged by LSBs of length into the
+    accepted range where the rounding of the components leaves it."""
+    fmt, rsqrt = config.normal_format, config.rsqrt
+    lsb = 2.0 ** -fmt.frac_bits
+    for step in range(64):
+        for target in (length + step * lsb, length - step * lsb):
+            codes = quantize_directions(direction[None] * target, fmt)[0]
+            if rsqrt.x_min_code <= int(np.sum(codes * codes)) <= rsqrt.x_max_code:
+                return codes
+    raise ValueError(f"no normal of length {length} in the format {fmt}")
+
+
+def corner_fragments(config):
+    """The corner fragments of ``config``: normals along an axis and a diagonal at the
+    shortest and the longest accepted length; ``L`` grazing (``N.L`` exactly zero and one LSB
+    either side), along ``N`` and below the surface; ``H`` along ``N`` and at the edge of the
+    lit range; ``n`` at 0, 1 and ``n_max``; colours all zero, all full and mixed."""
+    dfmt = config.direction_format
+    normals, l_vectors, h_vectors = [], [], []
+    directions = [np.array([0, 0, 1.0]), _unit(np.array([1.0, 1.0, 1.0])),
+                  _unit(np.array([1.0, -2.0, 0.5]))]
+    lengths = [_normal_at(direction, length, config)
+               for length in (config.length_min, config.length_max) for direction in directions]
+    for codes in lengths:
+        axis = _unit(codes.astype(np.float64))
+        # A direction exactly perpendicular in codes: N x e, rescaled.
+        helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
+        perpendicular = quantize_directions(_unit(np.cross(axis, helper))[None], dfmt)[0]
+        along = quantize_directions(axis[None], dfmt)[0]
+        edge = quantize_directions(_tilted(np.random.default_rng(0), axis[None],
+                                           np.array([16.0 / config.n_max]))[:1], dfmt)[0]
+        candidates_l = [perpendicular, along, -along]
+        # One LSB either side of grazing.
+        for sign in (1, -1):
+            nudged = perpendicular.copy()
+            k = int(np.argmax(np.abs(codes)))
+            nudged[k] += sign * (1 if codes[k] > 0 else -1)
+            candidates_l.append(nudged)
+        for l_codes, h_codes in itertools.product(candidates_l, (along, edge, perpendicular)):
+            normals.append(codes)
+            l_vectors.append(l_codes)
+            h_vectors.append(h_codes)
+    base = len(normals)
+    c_max = config.colour_max
+    colour_sets = [(0, 0, 0), (c_max, c_max, c_max), (c_max, c_max // 2, 1)]
+    rows = []
+    for index, n_code, colour in itertools.product(range(base), (0, 1, config.n_max),
+                                                   colour_sets):
+        rows.append((index, n_code, colour))
+    count = len(rows)
+    normal_codes = np.array([normals[i] for i, _, _ in rows], dtype=np.int64)
+    l_codes = np.array([l_vectors[i] for i, _, _ in rows], dtype=np.int64)
+    h_codes = np.array([h_vectors[i] for i, _, _ in rows], dtype=np.int64)
+    colour = np.array([c for _, _, c in rows], dtype=np.int64)
+    lights = [(l_codes, h_codes, colour) for _ in range(config.lights)]
+    material = {}
+    for name in ("ka", "kd", "ks", "la"):
+        material.update({f"{name}{c}": colour[:, i] for i, c in enumerate(CHANNELS)})
+    material["n"] = np.array([n for _, n, _ in rows], dtype=np.int64)
+    inputs = _assemble(normal_codes, lights, material, config)
+    assert len(inputs["n"]) == count
+    check_fragments(inputs, config)
+    return inputs

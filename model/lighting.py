@@ -1,0 +1,446 @@
+"""The fragment-lighting unit: the OpenGL fixed-function colour of a fragment, without a
+division, around the seed lobe.
+
+Per fragment and colour channel, with K directional lights and an infinite viewer::
+
+    colour = ka la + sum_i lc_i (kd max(0, N^.L_i) + ks s(n) lobe(N^.H_i) [N^.L_i > 0])
+
+saturated to [0, 1], where ``N^ = N rsqrt(N.N)`` and ``lobe`` with its normalization ``s(n)``
+is the lobe unit of :attr:`LightingConfig.lobe`. The datapath, every width read from the
+configuration (the dot products are scaled by ``rsqrt(N.N)`` instead of normalizing ``N``:
+two multiplications per light instead of three for the normal and none per light, and the
+rsqrt runs beside the dot products rather than before them)::
+
+    x    = N.N                                exact
+    y, e = rsqrt(x)                           the rsqrt unit (table and Newton-Raphson),
+                                              rsqrt(x) ~ y 2**-e
+    dl_i = N.L_i, dh_i = N.H_i                exact; gate_i = dl_i > 0, exact
+    |dh_i|' = round(|dh_i| 2**-e)             at dot_frac bits, below 2 (|N| 2**-e < 2**1/2)
+    cos_i = sign(dh_i) round(|dh_i|' y)       in the lobe's cos format
+    D_i  = round(|dl_i|' y) if gate_i         diffuse, same format, else 0
+    S_i  = lobe(cos_i, n) if gate_i           the lobe unit's output code, else 0
+    A    = ka la 2**F + sum_i lc_i (kd D_i 2**(F - Fc) + ks S_i 2**(F - Fs))   exact
+    out  = min(C, round(A / (C 2**F)))        C = 2**colour_bits - 1, ties up
+
+with colours as unsigned normalized codes (``code / C``), ``Fc`` and ``Fs`` the fraction bits
+of the lobe's cos and output and ``F`` the larger. Lights and material travel with each
+fragment in the input stream: a renderer holds them constant while a draw call's fragments
+stream (uniform state), and per-fragment material (a textured ``kd``) works the same way.
+"""
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from .config import DatapathConfig, Pipeline
+from .datapath import evaluate as lobe_evaluate
+from .fixed import FixedFormat, check_codes
+from .reference import lyon
+from .rsqrt import RsqrtConfig, reduce, rsqrt_steps
+
+__all__ = ["CHANNELS", "LightingConfig", "lighting_fields", "lighting_evaluate",
+           "lighting_reference", "lighting_error_lsb"]
+
+
+#: The colour channels, in port order.
+CHANNELS = ("r", "g", "b")
+
+_AXES = ("x", "y", "z")
+
+
+def _int(value, name, low, high):
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ValueError(f"{name} must be an int in [{low}, {high}], not {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class LightingConfig:
+    """Formats and options of the fragment-lighting unit.
+
+    Parameters
+    ----------
+    normal_frac : int
+        Fraction bits of the normal's components, 6 to 20; they are signed with one integer
+        bit, so a component lies in [-2, 2).
+    length_min, length_max : float
+        The accepted length of ``N``, ``0 < length_min <= length_max < 2``; interpolated unit
+        normals are shorter than 1. The model refuses normals outside the range.
+    direction_frac : int
+        Fraction bits of ``L`` and ``H`` (unit vectors from the host), 6 to 20, signed with
+        one integer bit.
+    colour_bits : int
+        Bits of every colour code, 4 to 12; a code ``k`` means ``k / (2**colour_bits - 1)``.
+    n_max : int
+        The largest shininess, 1 to 1000 (integer exponents; GL's range is 0 to 128).
+    lights : int
+        Directional lights, 1 to 8, each a parallel lane.
+    dot_frac : int
+        Fraction bits kept of the dot products' magnitudes before the rsqrt scaling, 8 to 30.
+    cos_frac : int
+        Fraction bits of the scaled ``N^.H`` (the lobe's cos) and ``N^.L``, 8 to 30.
+    table_bits, table_frac, rsqrt_steps : int, int, tuple of int
+        The rsqrt unit's seed table and Newton-Raphson steps (:class:`RsqrtConfig`).
+    lobe_internal_frac, lobe_out_frac : int
+        Fraction bits of the lobe's squarings and of its output ``S``.
+    normalization : str
+        The lobe's energy normalization (``none``, ``seed``, ``blinn``, ``corrected``).
+    pipeline : Pipeline
+        Register placement and multiplier mapping of the RTL, shared by every stage.
+    """
+    normal_frac: int = 14
+    length_min: float = 0.5
+    length_max: float = 1.0
+    direction_frac: int = 14
+    colour_bits: int = 8
+    n_max: int = 128
+    lights: int = 1
+    dot_frac: int = 17
+    cos_frac: int = 18
+    table_bits: int = 10
+    table_frac: int = 12
+    rsqrt_steps: tuple = (22,)
+    lobe_internal_frac: int = 22
+    lobe_out_frac: int = 16
+    normalization: str = "seed"
+    pipeline: Pipeline = field(default_factory=Pipeline)
+
+    def __post_init__(self):
+        object.__setattr__(self, "rsqrt_steps", tuple(self.rsqrt_steps))
+        _int(self.normal_frac, "normal_frac", 6, 20)
+        _int(self.direction_frac, "direction_frac", 6, 20)
+        _int(self.colour_bits, "colour_bits", 4, 12)
+        _int(self.n_max, "n_max", 1, 1000)
+        _int(self.lights, "lights", 1, 8)
+        _int(self.dot_frac, "dot_frac", 8, 30)
+        _int(self.cos_frac, "cos_frac", 8, 30)
+        _int(self.lobe_internal_frac, "lobe_internal_frac", 8, 40)
+        _int(self.lobe_out_frac, "lobe_out_frac", 4, 30)
+        for name in ("length_min", "length_max"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number, not {value!r}")
+        if not 0 < self.length_min <= self.length_max < 2:
+            raise ValueError(f"length_min and length_max must satisfy 0 < length_min <= "
+                             f"length_max < 2, not {self.length_min} and {self.length_max}")
+        dot_frac_max = self.dot_exact_frac + self.rsqrt.shift_min - 1
+        if self.dot_frac > dot_frac_max:
+            raise ValueError(f"dot_frac must be at most {dot_frac_max} (the exact dot's fraction "
+                             f"bits less the rsqrt's left shift and a rounding bit), not "
+                             f"{self.dot_frac}")
+        if not isinstance(self.pipeline, Pipeline):
+            raise TypeError(f"pipeline must be a Pipeline, not {type(self.pipeline).__name__}")
+        # Built once here, so that a bad combination fails now, naming its field.
+        self.rsqrt
+        self.lobe
+        if self.accumulator_bits > 62:
+            raise ValueError(f"the colour accumulator needs {self.accumulator_bits} bits; at most "
+                             f"62 are supported (fewer lights, colour bits or fraction bits)")
+
+    # Formats of the ports.
+
+    @property
+    def normal_format(self):
+        return FixedFormat(True, self.normal_frac + 2, self.normal_frac)
+
+    @property
+    def direction_format(self):
+        return FixedFormat(True, self.direction_frac + 2, self.direction_frac)
+
+    @property
+    def colour_format(self):
+        return FixedFormat(False, self.colour_bits, 0)
+
+    @property
+    def colour_max(self):
+        """``C``, the code of 1.0."""
+        return 2 ** self.colour_bits - 1
+
+    @property
+    def n_format(self):
+        return FixedFormat(False, self.n_max.bit_length(), 0)
+
+    # The stages' configurations.
+
+    @property
+    def x_format(self):
+        """``N.N``, exact: twice the normal's fraction bits, below 12."""
+        return FixedFormat(False, 2 * self.normal_frac + 4, 2 * self.normal_frac)
+
+    @property
+    def rsqrt(self):
+        """The rsqrt unit's configuration, for ``x`` in ``[length_min**2, length_max**2]``."""
+        return RsqrtConfig(x=self.x_format, x_min=self.length_min ** 2,
+                           x_max=self.length_max ** 2, table_bits=self.table_bits,
+                           table_frac=self.table_frac, steps=self.rsqrt_steps)
+
+    @property
+    def lobe(self):
+        """The lobe unit's configuration: its cos is the scaled ``N^.H``."""
+        return DatapathConfig.from_widths(cos_frac=self.cos_frac,
+                                          n_bits=self.n_format.word_bits,
+                                          internal_frac=self.lobe_internal_frac,
+                                          out_frac=self.lobe_out_frac,
+                                          normalization=self.normalization,
+                                          pipeline=self.pipeline)
+
+    @property
+    def dot_exact_frac(self):
+        """Fraction bits of the exact dot products ``N.L`` and ``N.H``."""
+        return self.normal_frac + self.direction_frac
+
+    @property
+    def dot_format(self):
+        """The exact signed dot product: three products of components below 2 in magnitude."""
+        return FixedFormat(True, self.dot_exact_frac + 5, self.dot_exact_frac)
+
+    @property
+    def dot_magnitude_format(self):
+        """``|N.L|' = round(|N.L| 2**-e)`` at ``dot_frac`` bits (at most ``dot_exact_frac``):
+        below ``2**1/2 |L|``, so one integer bit holds it."""
+        frac = min(self.dot_frac, self.dot_exact_frac)
+        return FixedFormat(False, frac + 1, frac)
+
+    @property
+    def cos_format(self):
+        """The scaled dot products, signed (``|N^.L| <= |L| < 2``)."""
+        return self.lobe.cos
+
+    @property
+    def diffuse_format(self):
+        """``D``, non-negative."""
+        return FixedFormat(False, self.cos_frac + 1, self.cos_frac)
+
+    @property
+    def specular_format(self):
+        """``S``, the lobe's output."""
+        return self.lobe.out.fmt
+
+    @property
+    def combine_frac(self):
+        """``F``: the fraction bits of the colour accumulator."""
+        return max(self.cos_frac, self.specular_format.frac_bits)
+
+    @property
+    def term_bits(self):
+        """Bits of ``kd D 2**(F - Fc) + ks S 2**(F - Fs)``."""
+        f = self.combine_frac
+        diffuse = self.colour_bits + self.diffuse_format.word_bits + f - self.cos_frac
+        specular = self.colour_bits + self.specular_format.word_bits + \
+            f - self.specular_format.frac_bits
+        return max(diffuse, specular) + 1
+
+    @property
+    def accumulator_bits(self):
+        """Bits of ``A``: the ambient product and one ``lc`` term per light."""
+        ambient = 2 * self.colour_bits + self.combine_frac
+        light = self.colour_bits + self.term_bits
+        return max(ambient, light) + math.ceil(math.log2(self.lights + 1))
+
+    # Serialization.
+
+    def replace(self, **changes):
+        return replace(self, **changes)
+
+    def to_dict(self):
+        data = {f.name: getattr(self, f.name) for f in fields(self)}
+        data["rsqrt_steps"] = list(self.rsqrt_steps)
+        data["pipeline"] = self.pipeline.to_dict()
+        return data
+
+    @classmethod
+    def from_dict(cls, data):
+        if not isinstance(data, dict):
+            raise ValueError(f"a lighting configuration must be an object, not {data!r}")
+        known = {f.name for f in fields(cls)}
+        if set(data) - known:
+            raise ValueError(f"unknown lighting configuration keys: "
+                             f"{', '.join(sorted(set(data) - known))}")
+        values = dict(data)
+        if "pipeline" in values:
+            values["pipeline"] = Pipeline.from_dict(values["pipeline"])
+        if "rsqrt_steps" in values:
+            if not isinstance(values["rsqrt_steps"], list):
+                raise ValueError(f"rsqrt_steps must be a list, not {values['rsqrt_steps']!r}")
+            values["rsqrt_steps"] = tuple(values["rsqrt_steps"])
+        return cls(**values)
+
+
+def lighting_fields(config):
+    """``(inputs, outputs)``: ``{field: FixedFormat}`` of the unit's ports, in port order.
+
+    Inputs: ``nx ny nz``; per light ``i``: ``l{i}x l{i}y l{i}z`` (``L``), ``h{i}x h{i}y h{i}z``
+    (``H``), ``lc{i}r lc{i}g lc{i}b`` (its colour); the material ``ka* kd* ks*`` per channel
+    and ``n``; the ambient light ``la*``. Outputs: ``r g b``.
+    """
+    inputs = {f"n{axis}": config.normal_format for axis in _AXES}
+    for light in range(config.lights):
+        inputs.update({f"l{light}{axis}": config.direction_format for axis in _AXES})
+        inputs.update({f"h{light}{axis}": config.direction_format for axis in _AXES})
+        inputs.update({f"lc{light}{c}": config.colour_format for c in CHANNELS})
+    for name in ("ka", "kd", "ks"):
+        inputs.update({f"{name}{c}": config.colour_format for c in CHANNELS})
+    inputs["n"] = config.n_format
+    inputs.update({f"la{c}": config.colour_format for c in CHANNELS})
+    return inputs, {c: config.colour_format for c in CHANNELS}
+
+
+def check_fragments(inputs, config):
+    """``inputs`` as int64 arrays checked against their formats, the normal's length and the
+    shininess range; raises ValueError naming the field."""
+    formats, _ = lighting_fields(config)
+    if not isinstance(inputs, dict) or set(inputs) != set(formats):
+        names = ", ".join(map(str, inputs)) if isinstance(inputs, dict) else repr(inputs)
+        raise ValueError(f"inputs must have the fields {', '.join(formats)}, not {names}")
+    checked = {name: check_codes(np.asarray(inputs[name]).reshape(-1), fmt,
+                                 f"inputs[{name!r}]").astype(np.int64)
+               for name, fmt in formats.items()}
+    lengths = {len(codes) for codes in checked.values()}
+    if len(lengths) > 1:
+        raise ValueError("inputs must have fields of equal length")
+    n = checked["n"]
+    if n.size and n.max() > config.n_max:
+        raise ValueError(f"inputs['n'] must lie in [0, {config.n_max}] (n_max), not "
+                         f"{int(n.max())}")
+    x = normal_square(checked, config)
+    rsqrt = config.rsqrt
+    bad = (x < rsqrt.x_min_code) | (x > rsqrt.x_max_code)
+    if bad.any():
+        index = int(np.flatnonzero(bad)[0])
+        length = math.sqrt(int(x[index]) * 2.0 ** -config.x_format.frac_bits)
+        raise ValueError(f"the normal (nx, ny, nz) must have a length in [{config.length_min}, "
+                         f"{config.length_max}] (length_min, length_max), not {length:.6g} "
+                         f"at fragment {index}")
+    return checked
+
+
+def normal_square(inputs, config):
+    """``N.N`` codes (:attr:`LightingConfig.x_format`), exact."""
+    return sum(inputs[f"n{axis}"] * inputs[f"n{axis}"] for axis in _AXES)
+
+
+def dot(inputs, vector, config):
+    """``N.V`` codes for the light vector ``vector`` (``"l0"``, ``"h0"``, ...), exact."""
+    return sum(inputs[f"n{axis}"] * inputs[f"{vector}{axis}"] for axis in _AXES)
+
+
+def dot_magnitude(dots, e, config):
+    """``|d|' = round(|d| 2**-e)`` codes of :attr:`LightingConfig.dot_magnitude_format` for exact
+    dot products ``dots`` and the rsqrt shifts ``e``."""
+    fmt = config.dot_magnitude_format
+    shift = config.dot_exact_frac - fmt.frac_bits + e
+    magnitude = (np.abs(dots) + (np.int64(1) << (shift - 1))) >> shift
+    if magnitude.size and magnitude.max() > fmt.max_code:
+        raise AssertionError("a dot product's magnitude exceeds its format")
+    return magnitude
+
+
+def scale(dots, y, e, config):
+    """``sign(d) round(|d|' y)`` in the cos format: the rsqrt scaling of exact dot products
+    ``dots`` (``rsqrt(N.N) ~ y 2**-e``)."""
+    product = dot_magnitude(dots, e, config) * y
+    shift = config.dot_magnitude_format.frac_bits + config.rsqrt.y_format.frac_bits - \
+        config.cos_frac
+    rounded = (product + (np.int64(1) << (shift - 1))) >> shift
+    return np.where(dots < 0, -rounded, rounded)
+
+
+def combine(inputs, diffuse, specular, config):
+    """The output codes ``{r, g, b}`` from the diffuse and specular codes of every light
+    (lists of arrays, already gated)."""
+    f = config.combine_frac
+    fd = f - config.cos_frac
+    fs = f - config.specular_format.frac_bits
+    c_max = config.colour_max
+    outputs = {}
+    for c in CHANNELS:
+        acc = (inputs[f"ka{c}"] * inputs[f"la{c}"]) << f
+        for light, (d, s) in enumerate(zip(diffuse, specular)):
+            term = ((inputs[f"kd{c}"] * d) << fd) + ((inputs[f"ks{c}"] * s) << fs)
+            acc = acc + inputs[f"lc{light}{c}"] * term
+        b = (acc + (c_max << (f - 1))) >> f
+        outputs[c] = np.minimum(c_max, b // c_max)
+    return outputs
+
+
+def lighting_evaluate(inputs, config=None, *, threads=None, checked=False):
+    """The bit-accurate colour codes of fragments.
+
+    Parameters
+    ----------
+    inputs : dict of array_like
+        ``{field: codes}`` of :func:`lighting_fields`.
+    config : LightingConfig, optional
+    threads : int, optional
+        Threads of the lobe's model.
+    checked : bool
+        Whether ``inputs`` were already checked by :func:`check_fragments`.
+
+    Returns
+    -------
+    dict
+        ``{"r", "g", "b"}``: int64 codes.
+
+    Raises
+    ------
+    ValueError
+        For a missing field, a code outside its format, a normal outside the length range or
+        an exponent above ``n_max``.
+    """
+    config = LightingConfig() if config is None else config
+    if not checked:
+        inputs = check_fragments(inputs, config)
+    rsqrt = config.rsqrt
+    e, m = reduce(normal_square(inputs, config), rsqrt)
+    y = rsqrt_steps(m, rsqrt)
+    diffuse, specular = [], []
+    lobe = config.lobe
+    for light in range(config.lights):
+        dl = dot(inputs, f"l{light}", config)
+        dh = dot(inputs, f"h{light}", config)
+        gate = dl > 0
+        diffuse.append(np.where(gate, scale(dl, y, e, config), 0))
+        s = lobe_evaluate(scale(dh, y, e, config), inputs["n"], lobe, threads=threads)
+        specular.append(np.where(gate, s, 0))
+    return combine(inputs, diffuse, specular, config)
+
+
+def lighting_reference(inputs, config=None):
+    """The same formula in float64 with exact normalization and dot products and the seed
+    lobe in real arithmetic: ``{"r", "g", "b"}`` in output LSBs (unrounded, saturated)."""
+    config = LightingConfig() if config is None else config
+    inputs = check_fragments(inputs, config)
+    fn = 2.0 ** -config.normal_frac
+    fl = 2.0 ** -config.direction_frac
+    normal = [inputs[f"n{axis}"] * fn for axis in _AXES]
+    inv_length = 1.0 / np.sqrt(sum(v * v for v in normal))
+    c_max = float(config.colour_max)
+    lobe = config.lobe
+    n = inputs["n"].astype(np.float64)
+    norm = lobe.normalization.factor(n) if lobe.normalization.enabled else 1.0
+    outputs = {}
+    terms = []
+    for light in range(config.lights):
+        dl = sum(normal[i] * (inputs[f"l{light}{axis}"] * fl) for i, axis in enumerate(_AXES))
+        dh = sum(normal[i] * (inputs[f"h{light}{axis}"] * fl) for i, axis in enumerate(_AXES))
+        gate = dl > 0
+        diffuse = np.where(gate, dl * inv_length, 0.0)
+        specular = np.where(gate, lyon(dh * inv_length, n, lobe.exponent) * norm, 0.0)
+        terms.append((diffuse, specular))
+    for c in CHANNELS:
+        total = inputs[f"ka{c}"] * inputs[f"la{c}"] / c_max ** 2
+        for light, (diffuse, specular) in enumerate(terms):
+            total = total + inputs[f"lc{light}{c}"] / c_max * (
+                inputs[f"kd{c}"] / c_max * diffuse + inputs[f"ks{c}"] / c_max * specular)
+        outputs[c] = np.clip(total, 0.0, 1.0) * c_max
+    return outputs
+
+
+def lighting_error_lsb(inputs, config=None, *, threads=None):
+    """``|out - reference|`` in output LSBs, the largest over the channels, per fragment."""
+    config = LightingConfig() if config is None else config
+    got = lighting_evaluate(inputs, config, threads=threads)
+    want = lighting_reference(inputs, config)
+    return np.max([np.abs(got[c] - want[c]) for c in CHANNELS], axis=0)
