@@ -249,12 +249,16 @@ class Multiplication:
         the constant code, which the RTL multiplies by with shifts and adds.
     square : bool
         Whether it multiplies a variable by itself (a squarer: :mod:`fxshade.model.tiling`).
+    fabric : bool
+        Whether the RTL builds it as gated rows summed in the fabric on every target (a
+        product with a narrow operand, such as a colour code): it takes no DSP block.
     """
     name: str
     a_width: int
     b_width: int
     constant: int = None
     square: bool = False
+    fabric: bool = False
 
     @property
     def variable(self):

@@ -239,6 +239,71 @@ class LightingConfig:
         light = self.colour_bits + self.term_bits
         return max(ambient, light) + math.ceil(math.log2(self.lights + 1))
 
+    @property
+    def divide_constants(self):
+        """``(M, s)``: ``floor(B / C) = (B M) >> s`` for every ``0 <= B < C**2``, with
+        ``M = ceil(2**s / C)`` and the smallest such ``s`` (division by an invariant integer:
+        ``(M C - 2**s) (C**2 - 1) < 2**s`` suffices)."""
+        c_max = self.colour_max
+        s = 2 * self.colour_bits
+        while True:
+            m = -(-(1 << s) // c_max)
+            if (m * c_max - (1 << s)) * (c_max * c_max - 1) < (1 << s):
+                return m, s
+            s += 1
+
+    @property
+    def rounded_bits(self):
+        """Bits of ``B = (A + C 2**(F - 1)) >> F``."""
+        return self.accumulator_bits - self.combine_frac + 1
+
+    def multiplications(self):
+        """Every multiplication of the datapath, as :class:`~fxshade.model.config.Multiplication`
+        records: the one inventory that the RTL builds and sizing prices.
+
+        ``normal_square_{x,y,z}`` (the magnitudes of N's components squared); per light ``i``
+        the magnitude products ``dot_l{i}{x,y,z}`` and ``dot_h{i}{x,y,z}``; the rsqrt's steps,
+        ``rsqrt{k}_square`` (``y**2``), ``rsqrt{k}_m`` (``m y**2``) and ``rsqrt{k}_h``
+        (``y h``); ``scale_l{i}``, ``scale_h{i}`` (``|d|' y``); the lobe's own, prefixed
+        ``lobe{i}_``; the colour products, in the fabric: ``ka{c}`` (``ka la``), ``kd{i}{c}``,
+        ``ks{i}{c}`` and ``lc{i}{c}``; and ``divide`` (by the constant ``M``).
+        """
+        from .config import Multiplication
+        normal = self.normal_format.word_bits
+        direction = self.direction_format.word_bits
+        result = [Multiplication(f"normal_square_{axis}", normal, normal, square=True)
+                  for axis in _AXES]
+        for light in range(self.lights):
+            for vector in "lh":
+                result += [Multiplication(f"dot_{vector}{light}{axis}", normal, direction)
+                           for axis in _AXES]
+        rsqrt = self.rsqrt
+        for index, frac in enumerate(rsqrt.steps):
+            y_width = 1 + rsqrt.y_fracs[index]
+            result += [Multiplication(f"rsqrt{index}_square", y_width, y_width, square=True),
+                       Multiplication(f"rsqrt{index}_m", 1 + frac, 2 + frac),
+                       Multiplication(f"rsqrt{index}_h", y_width, rsqrt.h_bits[index] - 1)]
+        magnitude = self.dot_magnitude_format.word_bits
+        y_width = rsqrt.y_format.word_bits
+        colour = self.colour_bits
+        term = self.term_bits
+        for light in range(self.lights):
+            result += [Multiplication(f"scale_{vector}{light}", magnitude, y_width)
+                       for vector in "lh"]
+            result += [replace(mul, name=f"lobe{light}_{mul.name}")
+                       for mul in self.lobe.multiplications()]
+        result += [Multiplication(f"ka{c}", colour, colour, fabric=True) for c in CHANNELS]
+        for light in range(self.lights):
+            result += [Multiplication(f"kd{light}{c}", self.diffuse_format.word_bits, colour,
+                                      fabric=True) for c in CHANNELS]
+            result += [Multiplication(f"ks{light}{c}", self.specular_format.word_bits, colour,
+                                      fabric=True) for c in CHANNELS]
+            result += [Multiplication(f"lc{light}{c}", term, colour, fabric=True)
+                       for c in CHANNELS]
+        magic, _ = self.divide_constants
+        result.append(Multiplication("divide", 2 * colour, magic.bit_length(), magic))
+        return tuple(result)
+
     # Serialization.
 
     def replace(self, **changes):
