@@ -16,9 +16,9 @@ from .constmul import constant_multiply
 from .dsp import (Multiplier, Squarer, multiplier_latency, rows_square, square_latency,
                   square_multiplier)
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
-from .stall import registered_enable, skid_output
+from .pipe import build_stream
 
-__all__ = ["LobeUnit", "latency"]
+__all__ = ["LobeUnit", "latency", "lobe_datapath"]
 
 
 def latency(config):
@@ -138,198 +138,170 @@ class LobeUnit(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        self._build(m, in_valid=self.input.valid, in_ready=self.input.ready,
-                    in_cos=self.input.payload.cos,
-                    in_n=self.input.payload.n if self._config.n_const is None else None,
-                    out_valid=self.output.valid, out_ready=self.output.ready,
-                    out_y=self.output.payload)
+        config = self._config
+
+        def datapath(pipe):
+            return lobe_datapath(m, pipe, config, cos=self.input.payload.cos,
+                                 n=self.input.payload.n if config.n_const is None else None,
+                                 behavioural_dsp=self._behavioural_dsp)
+        pipe = build_stream(m, datapath, registered_stall=config.pipeline.registered_stall,
+                            in_valid=self.input.valid, in_ready=self.input.ready,
+                            out_valid=self.output.valid, out_ready=self.output.ready,
+                            out_payload=self.output.payload)
+        assert pipe.columns == self.latency, (pipe.columns, self.latency)
         return m
 
-    def _build(self, m, *, in_valid, in_ready, in_cos, in_n, out_valid, out_ready, out_y):
-        # The datapath on plain values, so that a top with its own port signals (the Verilog
-        # export) can build it without aliases of the interface's signals.
-        config = self._config
-        pipeline = config.pipeline
-        every = pipeline.registers == "every"
 
-        registered_stall = pipeline.registered_stall
-        if registered_stall:
-            # The enable is a register; the output goes through a skid buffer (hdl/stall.py).
-            en = registered_enable()
+def lobe_datapath(m, pipe, config, *, cos, n, behavioural_dsp=False, prefix=""):
+    """Build the lobe's datapath on ``pipe`` (:class:`~fxshade.hdl.pipe.Pipe`) and return its
+    output register (codes of ``config.out.fmt``).
 
-            def enable():
-                return en
-        else:
-            stall = Signal()
-            m.d.comb += [
-                stall.eq(out_valid & ~out_ready),
-                in_ready.eq(~stall),
-            ]
+    ``cos`` and ``n`` are the input values (``n`` None with ``n_const``); the columns are those
+    :class:`LobeUnit` documents, :func:`latency` of them. ``prefix`` starts the names of the
+    multipliers (submodules of ``m``) and of the registers, for several lobes in one module.
+    """
+    pipeline = config.pipeline
+    every = pipeline.registers == "every"
 
-            def enable():
-                return ~stall
+    def enable():
+        return pipe.enable
 
-        updates = []
-        valid = in_valid
-        columns = 0
+    def register(values, name):
+        return pipe.register(values, f"{prefix}{name}")
 
-        def register(values, name):
-            # One register column: the live values of the datapath and their valid bit.
-            nonlocal valid, columns
-            registered = {}
-            for key, value in values.items():
-                reg = Signal(value.shape(), name=f"{name}_{key}", reset_less=True)
-                updates.append(reg.eq(value))
-                registered[key] = reg
-            valid_reg = Signal(name=f"{name}_valid")
-            updates.append(valid_reg.eq(valid))
-            valid = valid_reg
-            columns += 1
-            return registered
+    # The multiplications, in datapath order, as the configuration lists them: each one is
+    # built as its record says (two variables, or a variable by the record's constant).
+    inventory = list(config.multiplications())
 
-        # The multiplications, in datapath order, as the configuration lists them: each one is
-        # built as its record says (two variables, or a variable by the record's constant).
-        inventory = list(config.multiplications())
+    def multiply(values, name, product, key):
+        # `product(values, times)` -> the live values after the multiplication `name`,
+        # whose result is `key`; `times(a, b)` multiplies two variables, `times(a)` a
+        # variable by the constant of the record.
+        spec = inventory.pop(0)
+        assert spec.name == name, (spec.name, name)
+        for index in range(pipeline.mul_input_regs):
+            values = register(values, f"{name}_in{index}")
+        dsp_latency = 0
 
-        def multiply(values, name, product, key):
-            # `product(values, times)` -> the live values after the multiplication `name`,
-            # whose result is `key`; `times(a, b)` multiplies two variables, `times(a)` a
-            # variable by the constant of the record.
-            spec = inventory.pop(0)
-            assert spec.name == name, (spec.name, name)
-            for index in range(pipeline.mul_input_regs):
-                values = register(values, f"{name}_in{index}")
-            dsp_latency = 0
+        def times(a, b=None):
+            nonlocal dsp_latency
+            assert len(a) == spec.a_width, (name, len(a), spec)
+            if not spec.variable:
+                assert b is None, name
+                return constant_multiply(a, spec.constant)
+            assert len(b) == spec.b_width, (name, len(b), spec)
+            if pipeline.multiplier == "generic":
+                return a * b
+            if pipeline.multiplier in PLAIN_MAPPINGS:
+                # ice40, xilinx: inferred products, squares by the target's plan.
+                return rows_square(a, pipeline.multiplier) if spec.square else a * b
+            if spec.square:
+                # One DSP block and fabric rows where the target's plan allows it.
+                multiplier = square_multiplier(len(a), target=pipeline.multiplier,
+                                               behavioural=behavioural_dsp,
+                                               split_adders=pipeline.split_adders)
+            else:
+                multiplier = Multiplier(len(a), len(b), target=pipeline.multiplier,
+                                        behavioural=behavioural_dsp,
+                                        split_adders=pipeline.split_adders)
+            m.submodules[f"{prefix}{name}"] = multiplier
+            m.d.comb += [multiplier.en.eq(enable()), multiplier.a.eq(a)]
+            if not isinstance(multiplier, Squarer):
+                m.d.comb += multiplier.b.eq(b)
+            dsp_latency = multiplier.latency
+            return multiplier.p
+        values = product(dict(values), times)
+        if dsp_latency:
+            # The other live values and the valid bit wait alongside the DSP's registers.
+            result = values.pop(key)
+            for index in range(dsp_latency):
+                values = register(values, f"{name}_dsp{index}")
+            values[key] = result
+        for index in range(pipeline.mul_output_regs):
+            values = register(values, f"{name}_out{index}")
+        return values
 
-            def times(a, b=None):
-                nonlocal dsp_latency
-                assert len(a) == spec.a_width, (name, len(a), spec)
-                if not spec.variable:
-                    assert b is None, name
-                    return constant_multiply(a, spec.constant)
-                assert len(b) == spec.b_width, (name, len(b), spec)
-                if pipeline.multiplier == "generic":
-                    return a * b
-                if pipeline.multiplier in PLAIN_MAPPINGS:
-                    # ice40, xilinx: inferred products, squares by the target's plan.
-                    return rows_square(a, pipeline.multiplier) if spec.square else a * b
-                if spec.square:
-                    # One DSP block and fabric rows where the target's plan allows it.
-                    multiplier = square_multiplier(len(a), target=pipeline.multiplier,
-                                                   behavioural=self._behavioural_dsp,
-                                                   split_adders=pipeline.split_adders)
-                else:
-                    multiplier = Multiplier(len(a), len(b), target=pipeline.multiplier,
-                                            behavioural=self._behavioural_dsp,
-                                            split_adders=pipeline.split_adders)
-                m.submodules[name] = multiplier
-                m.d.comb += [multiplier.en.eq(enable()), multiplier.a.eq(a)]
-                if not isinstance(multiplier, Squarer):
-                    m.d.comb += multiplier.b.eq(b)
-                dsp_latency = multiplier.latency
-                return multiplier.p
-            values = product(dict(values), times)
-            if dsp_latency:
-                # The other live values and the valid bit wait alongside the DSP's registers.
-                result = values.pop(key)
-                for index in range(dsp_latency):
-                    values = register(values, f"{name}_dsp{index}")
-                values[key] = result
-            for index in range(pipeline.mul_output_regs):
-                values = register(values, f"{name}_out{index}")
-            return values
+    n_const = config.n_const
+    live = {} if n_const is not None else {"n": n}
 
-        n_const = config.n_const
-        live = {} if n_const is not None else {"n": in_n}
+    # c = clamp(cos, 0, 1); d = 1 - c, exact.
+    live["d"] = narrow(config.cos.one - clamp_unit(cos, config.cos),
+                       config.d_format.word_bits)
+    if every:
+        live = register(live, "clamp")
 
-        # c = clamp(cos, 0, 1); d = 1 - c, exact.
-        live["d"] = narrow(config.cos.one - clamp_unit(in_cos, config.cos),
-                           config.d_format.word_bits)
+    # m = d * n, exact.
+    def multiply_n(values, times):
+        d = values.pop("d")
+        product = times(d, values["n"]) if n_const is None else times(d)
+        values["m"] = narrow(product, config.m_format.word_bits)
+        return values
+    live = multiply(live, "mul_n", multiply_n, "m")
+
+    # t = max(0, 1 - m / g) re-quantized, reading m's code at t_full's fraction bits (that
+    # is m / g): one subtraction from 1.0 (plus t's rounding increment) and a sign clamp.
+    def register_difference(difference):
+        # With split_adders, the subtraction's carry chain is cut in two columns (a carry
+        # select), the second with the sign clamp, whose fan-out is the width of t.
+        nonlocal live
+        live = register({**live, "difference": difference}, "t_sub")
+        return live.pop("difference")
+    live["s"] = requantize_difference(m, config.t_full_format.one, live.pop("m"),
+                                      config.t_full_format.frac_bits, config.t.fmt,
+                                      config.t.rounding, name="t",
+                                      stage=register_difference if pipeline.split_adders
+                                      else None)
+    if not config.normalization.enabled:
+        live.pop("n", None)
+    elif n_const is None:
+        # n + A, exact, carried alongside the squarings to the normalization.
+        n = live.pop("n")
+        live["factor"] = narrow(n + config.a_code, config.factor_format.word_bits)
+
+    # k squarings, each re-quantized.
+    for index, stage in enumerate(config.squares):
         if every:
-            live = register(live, "clamp")
+            live = register(live, "t" if index == 0 else f"square{index - 1}")
 
-        # m = d * n, exact.
-        def multiply_n(values, times):
-            d = values.pop("d")
-            product = times(d, values["n"]) if n_const is None else times(d)
-            values["m"] = narrow(product, config.m_format.word_bits)
+        def square(values, times, index=index):
+            x = values.pop("s")
+            values["square_full"] = narrow(times(x, x),
+                                           config.square_product_format(index).word_bits)
             return values
-        live = multiply(live, "mul_n", multiply_n, "m")
+        live = multiply(live, f"mul_square{index}", square, "square_full")
+        live["s"] = requantize(m, live.pop("square_full"),
+                               config.square_product_format(index).frac_bits, stage.fmt,
+                               stage.rounding, name=f"square{index}")
+    frac = config.squares[-1].fmt.frac_bits
 
-        # t = max(0, 1 - m / g) re-quantized, reading m's code at t_full's fraction bits (that
-        # is m / g): one subtraction from 1.0 (plus t's rounding increment) and a sign clamp.
-        def register_difference(difference):
-            # With split_adders, the subtraction's carry chain is cut in two columns (a carry
-            # select), the second with the sign clamp, whose fan-out is the width of t.
-            nonlocal live
-            live = register({**live, "difference": difference}, "t_sub")
-            return live.pop("difference")
-        live["s"] = requantize_difference(m, config.t_full_format.one, live.pop("m"),
-                                          config.t_full_format.frac_bits, config.t.fmt,
-                                          config.t.rounding, name="t",
-                                          stage=register_difference if pipeline.split_adders
-                                          else None)
-        if not config.normalization.enabled:
-            live.pop("n", None)
-        elif n_const is None:
-            # n + A, exact, carried alongside the squarings to the normalization.
-            n = live.pop("n")
-            live["factor"] = narrow(n + config.a_code, config.factor_format.word_bits)
+    # Optional normalization y (n + A) (1/B), exact until the output rounding.
+    norm = config.normalization
+    if norm.enabled:
+        if every:
+            live = register(live, f"square{config.squarings - 1}")
 
-        # k squarings, each re-quantized.
-        for index, stage in enumerate(config.squares):
-            if every:
-                live = register(live, "t" if index == 0 else f"square{index - 1}")
+        def multiply_factor(values, times):
+            y = values.pop("s")
+            values["y_factor"] = times(y, values.pop("factor")) if n_const is None \
+                else times(y)
+            return values
+        live = multiply(live, "mul_factor", multiply_factor, "y_factor")
+        if every:
+            live = register(live, "factor")
 
-            def square(values, times, index=index):
-                x = values.pop("s")
-                values["square_full"] = narrow(times(x, x),
-                                               config.square_product_format(index).word_bits)
-                return values
-            live = multiply(live, f"mul_square{index}", square, "square_full")
-            live["s"] = requantize(m, live.pop("square_full"),
-                                   config.square_product_format(index).frac_bits, stage.fmt,
-                                   stage.rounding, name=f"square{index}")
-        frac = config.squares[-1].fmt.frac_bits
+        def multiply_recip(values, times):
+            y_recip = times(values.pop("y_factor"))
+            values["s"] = narrow(y_recip, config.y_full_format.word_bits)
+            return values
+        live = multiply(live, "mul_recip", multiply_recip, "s")
+        frac = config.y_full_format.frac_bits
 
-        # Optional normalization y (n + A) (1/B), exact until the output rounding.
-        norm = config.normalization
-        if norm.enabled:
-            if every:
-                live = register(live, f"square{config.squarings - 1}")
+    if pipeline.split_adders:
+        # The output rounding's carry chain gets a column of its own.
+        live = register(live, "y_full")
+    y = requantize(m, live.pop("s"), frac, config.out.fmt, config.out.rounding, name="y")
+    assert not live, f"values left over in the datapath: {sorted(live)}"
+    assert not inventory, f"multiplications not built: {inventory}"
+    live = register({"y": y}, "out")
+    return live["y"]
 
-            def multiply_factor(values, times):
-                y = values.pop("s")
-                values["y_factor"] = times(y, values.pop("factor")) if n_const is None \
-                    else times(y)
-                return values
-            live = multiply(live, "mul_factor", multiply_factor, "y_factor")
-            if every:
-                live = register(live, "factor")
-
-            def multiply_recip(values, times):
-                y_recip = times(values.pop("y_factor"))
-                values["s"] = narrow(y_recip, config.y_full_format.word_bits)
-                return values
-            live = multiply(live, "mul_recip", multiply_recip, "s")
-            frac = config.y_full_format.frac_bits
-
-        if pipeline.split_adders:
-            # The output rounding's carry chain gets a column of its own.
-            live = register(live, "y_full")
-        y = requantize(m, live.pop("s"), frac, config.out.fmt, config.out.rounding, name="y")
-        assert not live, f"values left over in the datapath: {sorted(live)}"
-        assert not inventory, f"multiplications not built: {inventory}"
-        live = register({"y": y}, "out")
-        assert columns == self.latency, (columns, self.latency)
-
-        with m.If(enable()):
-            m.d.sync += updates
-        if registered_stall:
-            skid_output(m, en, valid=valid, payload=live["y"], in_ready=in_ready,
-                        out_valid=out_valid, out_ready=out_ready, out_payload=out_y)
-        else:
-            m.d.comb += [
-                out_valid.eq(valid),
-                out_y.eq(live["y"]),
-            ]

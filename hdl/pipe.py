@@ -1,0 +1,114 @@
+"""A stream pipeline built column by column: the structure every unit's datapath shares.
+
+A :class:`Pipe` is a chain of register columns that all update under one clock enable, each
+column holding the live values of the datapath and a valid bit. A datapath is written as plain
+Amaranth expressions between calls of :meth:`Pipe.register`; values that a later stage needs
+but this one does not touch ride along in :attr:`Pipe.carry`, so that a stage can be written
+once and used alone (a unit of its own) or inside a larger unit (the lighting unit carries the
+material past the lobe). :func:`build_stream` wraps a datapath in the stream handshake, with
+the global stall either combinational or a register (:mod:`fxshade.hdl.stall`).
+"""
+
+from amaranth.hdl import Signal
+
+from .stall import registered_enable, skid_output
+
+__all__ = ["Pipe", "build_stream"]
+
+
+class Pipe:
+    """The register columns of a pipeline under one clock enable.
+
+    Parameters
+    ----------
+    m : Module
+    enable : Value
+        The clock enable of every column.
+    valid : Value
+        The valid bit of the samples entering the first column.
+
+    Attributes
+    ----------
+    valid : Value
+        The valid bit of the last column so far.
+    columns : int
+        Register columns so far: the latency of the datapath built.
+    carry : dict
+        ``{key: value}`` registered in every column besides the values passed to
+        :meth:`register`, and replaced by the registered copies.
+    """
+
+    def __init__(self, m, enable, valid):
+        self.m = m
+        self.enable = enable
+        self.valid = valid
+        self.columns = 0
+        self.carry = {}
+        self._updates = []
+
+    def register(self, values, name):
+        """One register column: ``values`` (``{key: Value}``) and :attr:`carry` registered, the
+        valid bit with them; returns the registered ``values``. Register names are
+        ``{name}_{key}``."""
+        clash = set(values) & set(self.carry)
+        assert not clash, f"carried values shadowed in column {name}: {sorted(clash)}"
+        registered = {}
+        for key, value in values.items():
+            registered[key] = self._reg(value, f"{name}_{key}")
+        self.carry = {key: self._reg(value, f"{name}_{key}")
+                      for key, value in self.carry.items()}
+        valid = Signal(name=f"{name}_valid")
+        self._updates.append(valid.eq(self.valid))
+        self.valid = valid
+        self.columns += 1
+        return registered
+
+    def _reg(self, value, name):
+        reg = Signal(value.shape(), name=name, reset_less=True)
+        self._updates.append(reg.eq(value))
+        return reg
+
+    def close(self):
+        """Add the columns' updates to the module, under the enable. Call once, at the end."""
+        with self.m.If(self.enable):
+            self.m.d.sync += self._updates
+        self._updates = []
+
+
+def build_stream(m, datapath, *, registered_stall, in_valid, in_ready, out_valid, out_ready,
+                 out_payload):
+    """Build ``datapath`` as a stream pipeline that stalls as a whole.
+
+    Parameters
+    ----------
+    m : Module
+    datapath : callable
+        ``datapath(pipe) -> Value``: builds the columns on ``pipe`` (a :class:`Pipe` whose
+        enable and input valid bit are set) and returns the payload of its last column, a
+        register (the output stage must end with :meth:`Pipe.register`).
+    registered_stall : bool
+        The enable from a flip-flop, with a skid buffer at the output
+        (:func:`~fxshade.hdl.stall.skid_output`); else ``~(out_valid & ~out_ready)``.
+    in_valid, in_ready, out_valid, out_ready, out_payload : Value
+        The streams' signals.
+
+    Returns
+    -------
+    Pipe
+        The pipe, closed; its ``columns`` is the latency.
+    """
+    if registered_stall:
+        enable = registered_enable()
+    else:
+        stall = Signal()
+        m.d.comb += [stall.eq(out_valid & ~out_ready), in_ready.eq(~stall)]
+        enable = ~stall
+    pipe = Pipe(m, enable, in_valid)
+    payload = datapath(pipe)
+    pipe.close()
+    if registered_stall:
+        skid_output(m, enable, valid=pipe.valid, payload=payload, in_ready=in_ready,
+                    out_valid=out_valid, out_ready=out_ready, out_payload=out_payload)
+    else:
+        m.d.comb += [out_valid.eq(pipe.valid), out_payload.eq(payload)]
+    return pipe
