@@ -30,12 +30,14 @@ from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from fxshade.model.targets import MULTIPLIER_BUILDS, target as _target
+from fxshade.model.targets import MULTIPLIER_BUILDS, PLAIN_MAPPINGS, target as _target
 from fxshade.model.tiling import square_plan
 
-from .fixed import name_unused
+from .constmul import constant_multiply
+from .fixed import name_unused, narrow
 
-__all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency",
+__all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency", "fabric_product",
+           "build_product", "product_latency",
            "square_latency", "rows_square", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
            "ECP5_DSP_LATENCY"]
 
@@ -498,3 +500,68 @@ def rows_square(a, target):
     for index, row in enumerate(_square_rows(a, plan.rows)):
         total = total + (row << index)
     return total[:2 * width]
+
+
+def fabric_product(a, b):
+    """``a * b`` as gated rows of ``a`` summed by a balanced adder tree, one row per bit of
+    ``b`` (the narrow operand, such as a colour code): no DSP block on any target. Exact,
+    ``len(a) + len(b)`` bits."""
+    rows = [(a & b[index].replicate(len(a))) << index for index in range(len(b))]
+    while len(rows) > 1:
+        rows = [rows[i] + rows[i + 1] if i + 1 < len(rows) else rows[i]
+                for i in range(0, len(rows), 2)]
+    return narrow(rows[0], len(a) + len(b))
+
+
+def product_latency(spec, pipeline):
+    """The latency :func:`build_product` gives the multiplication ``spec`` under the
+    :class:`~fxshade.model.config.Pipeline` ``pipeline``, without building it."""
+    mapping = pipeline.multiplier
+    if not spec.variable or spec.fabric or mapping == "generic" or mapping in PLAIN_MAPPINGS:
+        return 0
+    if spec.square:
+        return square_latency(spec.a_width, mapping, pipeline.split_adders)
+    return multiplier_latency(spec.a_width, spec.b_width, mapping,
+                              split_adders=pipeline.split_adders)
+
+
+def build_product(m, spec, a, b=None, *, mapping, enable, behavioural=False, split_adders=False,
+                  name):
+    """The multiplication ``spec`` (a :class:`~fxshade.model.config.Multiplication`) of ``a``
+    and ``b`` (None for a product by the record's constant), built as the multiplier mapping
+    ``mapping`` calls for.
+
+    Returns
+    -------
+    value : Value
+        The exact unsigned product.
+    latency : int
+        Enabled clock edges from the operands to ``value``: 0 for a combinational product (a
+        constant's shifts and adds, fabric rows, an inferred product), else that of the DSP
+        multiplier, added to ``m`` as the submodule ``name`` under the clock enable ``enable``.
+    """
+    assert len(a) == spec.a_width, (name, len(a), spec)
+    if not spec.variable:
+        assert b is None, name
+        return constant_multiply(a, spec.constant), 0
+    assert len(b) == spec.b_width, (name, len(b), spec)
+    if spec.fabric:
+        return fabric_product(a, b), 0
+    if mapping == "generic":
+        return a * b, 0
+    if mapping in PLAIN_MAPPINGS:
+        # ice40, xilinx: inferred products, squares by the target's plan.
+        return (rows_square(a, mapping) if spec.square else a * b), 0
+    if spec.square:
+        # One DSP block and fabric rows where the target's plan allows it.
+        multiplier = square_multiplier(len(a), target=mapping, behavioural=behavioural,
+                                       split_adders=split_adders)
+    else:
+        multiplier = Multiplier(len(a), len(b), target=mapping, behavioural=behavioural,
+                                split_adders=split_adders)
+    m.submodules[name] = multiplier
+    m.d.comb += [multiplier.en.eq(enable), multiplier.a.eq(a)]
+    if not isinstance(multiplier, Squarer):
+        m.d.comb += multiplier.b.eq(b)
+    return multiplier.p, multiplier.latency
+

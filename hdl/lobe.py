@@ -4,17 +4,13 @@ The datapath is the one :class:`~fxshade.model.config.DatapathConfig` documents 
 :func:`fxshade.model.evaluate` specifies; every width is read from the configuration.
 """
 
-from amaranth.hdl import Module, Signal
+from amaranth.hdl import Module
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from fxshade.model.config import DatapathConfig
-from fxshade.model.targets import PLAIN_MAPPINGS
 
-from .constmul import constant_multiply
-
-from .dsp import (Multiplier, Squarer, multiplier_latency, rows_square, square_latency,
-                  square_multiplier)
+from .dsp import build_product, product_latency
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
 from .pipe import build_stream
 
@@ -39,12 +35,7 @@ def latency(config):
     count = len(inventory)
     columns = 1 + count if pipeline.registers == "every" else 1
     columns += (pipeline.mul_input_regs + pipeline.mul_output_regs) * count
-    if pipeline.multiplier not in PLAIN_MAPPINGS:
-        columns += sum(square_latency(mul.a_width, pipeline.multiplier, pipeline.split_adders)
-                       if mul.square else
-                       multiplier_latency(mul.a_width, mul.b_width, pipeline.multiplier,
-                                          split_adders=pipeline.split_adders)
-                       for mul in inventory if mul.variable)
+    columns += sum(product_latency(mul, pipeline) for mul in inventory)
     return columns + 2 * int(pipeline.split_adders)
 
 
@@ -185,31 +176,11 @@ def lobe_datapath(m, pipe, config, *, cos, n, behavioural_dsp=False, prefix=""):
 
         def times(a, b=None):
             nonlocal dsp_latency
-            assert len(a) == spec.a_width, (name, len(a), spec)
-            if not spec.variable:
-                assert b is None, name
-                return constant_multiply(a, spec.constant)
-            assert len(b) == spec.b_width, (name, len(b), spec)
-            if pipeline.multiplier == "generic":
-                return a * b
-            if pipeline.multiplier in PLAIN_MAPPINGS:
-                # ice40, xilinx: inferred products, squares by the target's plan.
-                return rows_square(a, pipeline.multiplier) if spec.square else a * b
-            if spec.square:
-                # One DSP block and fabric rows where the target's plan allows it.
-                multiplier = square_multiplier(len(a), target=pipeline.multiplier,
-                                               behavioural=behavioural_dsp,
-                                               split_adders=pipeline.split_adders)
-            else:
-                multiplier = Multiplier(len(a), len(b), target=pipeline.multiplier,
-                                        behavioural=behavioural_dsp,
-                                        split_adders=pipeline.split_adders)
-            m.submodules[f"{prefix}{name}"] = multiplier
-            m.d.comb += [multiplier.en.eq(enable()), multiplier.a.eq(a)]
-            if not isinstance(multiplier, Squarer):
-                m.d.comb += multiplier.b.eq(b)
-            dsp_latency = multiplier.latency
-            return multiplier.p
+            value, dsp_latency = build_product(m, spec, a, b, mapping=pipeline.multiplier,
+                                               enable=enable(), behavioural=behavioural_dsp,
+                                               split_adders=pipeline.split_adders,
+                                               name=f"{prefix}{name}")
+            return value
         values = product(dict(values), times)
         if dsp_latency:
             # The other live values and the valid bit wait alongside the DSP's registers.

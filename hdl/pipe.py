@@ -63,6 +63,24 @@ class Pipe:
         self.columns += 1
         return registered
 
+    def fork(self):
+        """A pipe that builds columns beside this one: the same enable, valid bit and update
+        list, an empty :attr:`carry`. Join it again with :meth:`join` once both have the same
+        number of columns."""
+        fork = Pipe(self.m, self.enable, self.valid)
+        fork.columns = self.columns
+        fork._updates = self._updates
+        return fork
+
+    def join(self, forks):
+        """Take back ``forks`` (of :meth:`fork`), built to the same column as this pipe: their
+        carried values join :attr:`carry`; their valid bits equal this one's."""
+        for fork in forks:
+            assert fork.columns == self.columns, (fork.columns, self.columns)
+            clash = set(fork.carry) & set(self.carry)
+            assert not clash, f"carried values in two lanes: {sorted(clash)}"
+            self.carry.update(fork.carry)
+
     def _reg(self, value, name):
         reg = Signal(value.shape(), name=name, reset_less=True)
         self._updates.append(reg.eq(value))

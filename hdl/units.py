@@ -288,7 +288,9 @@ def design_unit(design, config=None):
     return Pow(PowConfig.matching(config), **options)
 
 
-_KINDS = {unit.kind: unit for unit in (Lobe, Schlick, Pow)}
+from .lighting_units import Combine, Dot, Light, Rsqrt  # noqa: E402 (they use Unit only)
+
+_KINDS = {unit.kind: unit for unit in (Lobe, Schlick, Pow, Light, Rsqrt, Dot, Combine)}
 
 
 def unit_from_dict(data, *, name=None):

@@ -132,6 +132,10 @@ class LightingConfig:
                              f"{self.dot_frac}")
         if not isinstance(self.pipeline, Pipeline):
             raise TypeError(f"pipeline must be a Pipeline, not {type(self.pipeline).__name__}")
+        if self.pipeline.registers != "every" or self.pipeline.mul_input_regs or \
+                self.pipeline.mul_output_regs:
+            raise ValueError("the lighting unit's pipeline must have registers='every' and no "
+                             "extra multiplier registers (mul_input_regs = mul_output_regs = 0)")
         # Built once here, so that a bad combination fails now, naming its field.
         self.rsqrt
         self.lobe
@@ -278,11 +282,7 @@ class LightingConfig:
                 result += [Multiplication(f"dot_{vector}{light}{axis}", normal, direction)
                            for axis in _AXES]
         rsqrt = self.rsqrt
-        for index, frac in enumerate(rsqrt.steps):
-            y_width = 1 + rsqrt.y_fracs[index]
-            result += [Multiplication(f"rsqrt{index}_square", y_width, y_width, square=True),
-                       Multiplication(f"rsqrt{index}_m", 1 + frac, 2 + frac),
-                       Multiplication(f"rsqrt{index}_h", y_width, rsqrt.h_bits[index] - 1)]
+        result += rsqrt.multiplications()
         magnitude = self.dot_magnitude_format.word_bits
         y_width = rsqrt.y_format.word_bits
         colour = self.colour_bits

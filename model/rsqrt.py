@@ -204,6 +204,20 @@ class RsqrtConfig:
         return tuple(math.ceil(bound * 2 ** frac).bit_length() + 1
                      for frac, bound in zip(self.steps, self.h_bounds))
 
+    def multiplications(self, prefix="rsqrt"):
+        """The products of the Newton-Raphson steps, as
+        :class:`~fxshade.model.config.Multiplication` records: for step ``k``,
+        ``{prefix}{k}_square`` (``y**2``), ``{prefix}{k}_m`` (``m y**2``, both truncated to the
+        step's bits) and ``{prefix}{k}_h`` (``y |h|``)."""
+        from .config import Multiplication
+        result = []
+        for index, frac in enumerate(self.steps):
+            y_width = 1 + self.y_fracs[index]
+            result += [Multiplication(f"{prefix}{index}_square", y_width, y_width, square=True),
+                       Multiplication(f"{prefix}{index}_m", 1 + frac, 2 + frac),
+                       Multiplication(f"{prefix}{index}_h", y_width, self.h_bits[index] - 1)]
+        return tuple(result)
+
     def to_dict(self):
         return {"x": self.x.to_dict(), "x_min": self.x_min, "x_max": self.x_max,
                 "table_bits": self.table_bits, "table_frac": self.table_frac,

@@ -1,0 +1,547 @@
+"""The fragment-lighting unit and its stages as stream pipelines, bit-exact to
+:mod:`fxshade.model.lighting` and :mod:`fxshade.model.rsqrt`.
+
+Each stage is a datapath function on a :class:`~fxshade.hdl.pipe.Pipe` (``*_datapath``), built
+alone by the stage's component (:class:`RsqrtUnit`, :class:`DotUnit`, :class:`CombineUnit`) or
+inside :class:`LightingUnit`, which composes them with the lobe
+(:func:`~fxshade.hdl.lobe.lobe_datapath`) in one pipeline under one stall: one fragment per
+clock. The lights are parallel lanes: their dot products, scalings and lobes run in the same
+columns.
+
+Every multiplication is a record of the configuration's inventory
+(:meth:`fxshade.model.lighting.LightingConfig.multiplications`), built by
+:func:`~fxshade.hdl.dsp.build_product` as the pipeline's multiplier mapping calls for; the
+colour products are fabric rows on every target. The pipeline must have
+``registers="every"``: a register column follows every group of products.
+"""
+
+from amaranth.hdl import C, Cat, Module, Mux, unsigned
+from amaranth.lib import data, memory, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from fxshade.model.lighting import CHANNELS, LightingConfig, lighting_fields
+from fxshade.model.rsqrt import RsqrtConfig
+
+from .dsp import build_product, product_latency
+from .fixed import name_unused, narrow, shape_of
+from .lobe import latency as lobe_latency, lobe_datapath
+from .pipe import build_stream
+
+__all__ = ["LightingUnit", "RsqrtUnit", "DotUnit", "CombineUnit", "rsqrt_datapath",
+           "dots_datapath", "combine_datapath", "products", "lighting_latency", "rsqrt_latency",
+           "dot_latency", "combine_latency"]
+
+_AXES = ("x", "y", "z")
+
+
+# Shared structure.
+
+def products(m, pipe, live, requests, pipeline, *, behavioural_dsp=False, name):
+    """Several multiplications side by side, then their register columns.
+
+    Parameters
+    ----------
+    live : dict
+        Values registered alongside, returned with the products added.
+    requests : dict
+        ``{key: (spec, a, b)}``: the record, the operands (``b`` None for a constant).
+
+    Returns
+    -------
+    dict
+        ``live`` after :func:`group_latency` columns, with ``key: product`` for every
+        request; the products that take fewer columns than the slowest wait in registers.
+    """
+    built = {key: build_product(m, spec, a, b, mapping=pipeline.multiplier, enable=pipe.enable,
+                                behavioural=behavioural_dsp, split_adders=pipeline.split_adders,
+                                name=spec.name)
+             for key, (spec, a, b) in requests.items()}
+    columns = group_latency([spec for spec, _, _ in requests.values()], pipeline)
+    live = dict(live)
+    for index in range(columns):
+        for key, (value, latency) in built.items():
+            if latency == index:
+                live[key] = value
+        live = pipe.register(live, f"{name}{index}" if columns > 1 else name)
+    return live
+
+
+def group_latency(specs, pipeline):
+    """The columns of :func:`products` for the records ``specs``: the slowest product's
+    latency and one register column."""
+    return max(product_latency(spec, pipeline) for spec in specs) + 1
+
+
+def _magnitude(value):
+    """``(|value|, negative)`` of a signed value, the magnitude unsigned and as wide."""
+    negative = value[-1]
+    return narrow(Mux(negative, -value, value).as_unsigned(), len(value)), negative
+
+
+def _align(value, from_frac, to_frac, width):
+    """Unsigned ``value`` from ``from_frac`` to ``to_frac`` fraction bits, truncated or shifted
+    left exactly, as ``width`` bits."""
+    if from_frac >= to_frac:
+        return narrow(value[from_frac - to_frac:], width)
+    return narrow(value << (to_frac - from_frac), width)
+
+
+def _round_shift(m, value, shift, width, name):
+    """``(value + 2**(shift - 1)) >> shift`` of an unsigned value, as ``width`` bits (the caller
+    guarantees the range); the dropped bits are named unused."""
+    if shift <= 0:
+        return narrow(value << -shift, width)
+    total = value + (1 << (shift - 1))
+    name_unused(m, total[:shift], name)
+    return narrow(total[shift:], width)
+
+
+def _specs(inventory):
+    return {mul.name: mul for mul in inventory}
+
+
+# The rsqrt.
+
+def rsqrt_latency(config, pipeline):
+    """Columns of :func:`rsqrt_datapath`: the reduction, the table and per step three groups
+    of products and the new ``y``."""
+    specs = _specs(config.multiplications())
+    columns = 2
+    for step in range(len(config.steps)):
+        columns += sum(group_latency([specs[f"rsqrt{step}_{part}"]], pipeline)
+                       for part in ("square", "m", "h")) + 1
+    return columns
+
+
+def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=None):
+    """Build ``rsqrt(x) ~ y 2**-e`` (:func:`fxshade.model.rsqrt.rsqrt_evaluate`) on ``pipe``.
+
+    Returns ``(y, e, live)``: the mantissa (codes of ``config.y_format``), the shift (a signed
+    value of ``config.shift_format``), registers of the last column, and ``live`` (values
+    registered alongside) after the columns. Codes outside ``[x_min, x_max]`` are clamped
+    into it (the model refuses them).
+    """
+    specs = _specs(config.multiplications())
+    live = dict(live or {})
+    frac = config.x.frac_bits
+    x = Mux(x < config.x_min_code, config.x_min_code, Mux(x > config.x_max_code,
+                                                           config.x_max_code, x))
+    x = narrow(x, config.x.word_bits)
+    # Range reduction: e the largest shift with 2 x >= 4**e, and m = x 4**-e, exact.
+    e_shape = shape_of(config.shift_format)
+    e = C(config.shift_min, e_shape)
+    m_width = config.m_format.word_bits
+    m_value = narrow(x << (config.m_frac - frac - 2 * config.shift_min), m_width)
+    for shift in config.shifts[1:]:
+        above = x >= (1 << (frac + 2 * shift - 1))
+        e = Mux(above, C(shift, e_shape), e)
+        m_value = Mux(above, narrow(x << (config.m_frac - frac - 2 * shift), m_width), m_value)
+    live = pipe.register({**live, "e": e, "m": m_value}, "rsqrt_reduce")
+    # The seed table: a ROM whose read register is the next column's.
+    rom = memory.Memory(shape=unsigned(config.table_format.word_bits),
+                        depth=2 ** config.table_bits, init=list(config.table))
+    m.submodules.rsqrt_table = rom
+    port = rom.read_port(domain="sync")
+    index_shift = config.m_frac + 1 - config.table_bits
+    m.d.comb += [port.addr.eq(live["m"][index_shift:]), port.en.eq(pipe.enable)]
+    if index_shift:
+        name_unused(m, live["m"][:index_shift], "rsqrt_index")
+    live = pipe.register(live, "rsqrt_seed")
+    live["y"] = port.data
+    y_frac = config.table_frac
+    for step, frac in enumerate(config.steps):
+        name = f"rsqrt{step}"
+        y = live["y"]
+        live = products(m, pipe, live, {"y2": (specs[f"{name}_square"], y, y)}, pipeline,
+                        behavioural_dsp=behavioural_dsp, name=f"{name}_square")
+        m_t = _align(live["m"], config.m_frac, frac, 1 + frac)
+        y2_t = _align(live.pop("y2"), 2 * y_frac, frac, 2 + frac)
+        live = products(m, pipe, live, {"p": (specs[f"{name}_m"], m_t, y2_t)}, pipeline,
+                        behavioural_dsp=behavioural_dsp, name=f"{name}_m")
+        product = live.pop("p")
+        name_unused(m, product[:frac], f"{name}_p")
+        # h = 1 - p is small: its proven bound gives its width.
+        h_bits = config.h_bits[step]
+        h = (C(1 << frac, frac + 2) - product[frac:]).as_signed()
+        name_unused(m, h[h_bits - 1:] ^ h[-1].replicate(len(h) - h_bits + 1), f"{name}_h_top")
+        h_magnitude, h_negative = _magnitude(h[:h_bits].as_signed())
+        name_unused(m, h_magnitude[h_bits - 1:], f"{name}_h_magnitude")
+        live = products(m, pipe, {**live, "h_negative": h_negative},
+                        {"yh": (specs[f"{name}_h"], live["y"], h_magnitude[:h_bits - 1])},
+                        pipeline, behavioural_dsp=behavioural_dsp, name=f"{name}_h")
+        # y' = y + y h / 2, rounded to nearest at the step's bits.
+        yh, negative = live.pop("yh"), live.pop("h_negative")
+        base = (live.pop("y") << (frac + 1)) + (1 << y_frac)
+        total = Mux(negative, base - yh, base + yh).as_unsigned()
+        name_unused(m, total[:y_frac + 1], f"{name}_round")
+        live["y"] = narrow(total[y_frac + 1:], 1 + frac)
+        live = pipe.register(live, f"{name}_y")
+        y_frac = frac
+    live.pop("m")
+    return live.pop("y"), live.pop("e"), live
+
+
+# The dot products.
+
+def dot_latency(config):
+    """Columns of :func:`dots_datapath`: the products and the sums."""
+    specs = _specs(config.multiplications())
+    group = [specs[f"normal_square_{axis}"] for axis in _AXES]
+    for light in range(config.lights):
+        group += [specs[f"dot_{v}{light}{axis}"] for v in "lh" for axis in _AXES]
+    return group_latency(group, config.pipeline) + 1
+
+
+def dots_datapath(m, pipe, config, inputs, vectors, *, behavioural_dsp=False, live=None):
+    """``N.N`` and the exact dot products ``N.V`` of the vectors ``vectors`` (names such as
+    ``"l0"``, ``"h0"``) of ``inputs`` (``{field: Value}``), on ``pipe``.
+
+    Returns ``live`` with ``"x"`` (``N.N``, unsigned) and ``"dot_{vector}"`` (signed, codes of
+    ``config.dot_format``) added, registers of the last column.
+    """
+    specs = _specs(config.multiplications())
+    requests, signs = {}, {}
+    normal = {axis: _magnitude(inputs[f"n{axis}"]) for axis in _AXES}
+    for axis in _AXES:
+        magnitude, _ = normal[axis]
+        requests[f"sq_{axis}"] = (specs[f"normal_square_{axis}"], magnitude, magnitude)
+    for vector in vectors:
+        for axis in _AXES:
+            magnitude, negative = _magnitude(inputs[f"{vector}{axis}"])
+            key = f"p_{vector}{axis}"
+            requests[key] = (specs[f"dot_{vector}{axis}"], normal[axis][0], magnitude)
+            signs[f"s_{vector}{axis}"] = negative ^ normal[axis][1]
+    live = products(m, pipe, {**(live or {}), **signs}, requests, config.pipeline,
+                    behavioural_dsp=behavioural_dsp, name="dots")
+    sums = {"x": narrow(sum(live.pop(f"sq_{axis}") for axis in _AXES),
+                        config.x_format.word_bits)}
+    width = config.dot_format.word_bits
+    for vector in vectors:
+        terms = []
+        for axis in _AXES:
+            product = live.pop(f"p_{vector}{axis}")
+            negative = live.pop(f"s_{vector}{axis}")
+            terms.append(Mux(negative, -product, product))
+        sums[f"dot_{vector}"] = (terms[0] + terms[1] + terms[2])[:width].as_signed()
+    return pipe.register({**live, **sums}, "dot_sums")
+
+
+# The colour combine.
+
+def combine_latency(config):
+    """Columns of :func:`combine_datapath`: two groups of fabric products, the sum and the
+    division with the saturation."""
+    specs = _specs(config.multiplications())
+    first = [specs[f"ka{c}"] for c in CHANNELS]
+    second = [specs[f"lc0{c}"] for c in CHANNELS]
+    return group_latency(first, config.pipeline) + group_latency(second, config.pipeline) + 2
+
+
+def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
+    """The output codes ``{r, g, b}`` on ``pipe`` (:func:`fxshade.model.lighting.combine`).
+
+    ``colours`` is ``{field: Value}`` of the colour fields (``ka* kd* ks* la* lc{i}*``);
+    ``diffuse`` and ``specular`` the lists, one per light, of the gated ``D`` and ``S``
+    codes. Returns ``{"r", "g", "b"}``: registers of the last column, unsigned
+    ``colour_bits`` wide.
+    """
+    specs = _specs(config.multiplications())
+    pipeline = config.pipeline
+    requests = {}
+    for c in CHANNELS:
+        requests[f"ka{c}"] = (specs[f"ka{c}"], colours[f"ka{c}"], colours[f"la{c}"])
+        for light, (d, s) in enumerate(zip(diffuse, specular)):
+            requests[f"kd{light}{c}"] = (specs[f"kd{light}{c}"], d, colours[f"kd{c}"])
+            requests[f"ks{light}{c}"] = (specs[f"ks{light}{c}"], s, colours[f"ks{c}"])
+    light_colours = {f"lc{light}{c}": colours[f"lc{light}{c}"]
+                     for light in range(config.lights) for c in CHANNELS}
+    live = products(m, pipe, {**(live or {}), **light_colours}, requests, pipeline,
+                    name="combine_terms")
+    f = config.combine_frac
+    fd = f - config.cos_frac
+    fs = f - config.specular_format.frac_bits
+    requests = {}
+    for c in CHANNELS:
+        for light in range(config.lights):
+            term = narrow((live.pop(f"kd{light}{c}") << fd) + (live.pop(f"ks{light}{c}") << fs),
+                          config.term_bits)
+            requests[f"lt{light}{c}"] = (specs[f"lc{light}{c}"], term,
+                                         live.pop(f"lc{light}{c}"))
+    live = products(m, pipe, live, requests, pipeline, name="combine_light")
+    c_max = config.colour_max
+    rounded = {}
+    for c in CHANNELS:
+        total = live.pop(f"ka{c}") << f
+        for light in range(config.lights):
+            total = total + live.pop(f"lt{light}{c}")
+        total = narrow(total, config.accumulator_bits)
+        # B = (A + C 2**(F - 1)) >> F: A / (C 2**F) rounded, before the division by C.
+        rounded[f"b{c}"] = _round_shift(m, total + ((c_max - 1) << (f - 1)), f,
+                                        config.rounded_bits, f"combine_{c}")
+    live = pipe.register({**live, **rounded}, "combine_sum")
+    magic, shift = config.divide_constants
+    spec = specs["divide"]
+    out = {}
+    for c in CHANNELS:
+        b = live.pop(f"b{c}")
+        low = b[:spec.a_width]
+        quotient, _ = build_product(m, spec, low, mapping=pipeline.multiplier,
+                                    enable=pipe.enable, name="divide")
+        name_unused(m, quotient[:shift], f"divide_{c}")
+        q = narrow(quotient[shift:], config.colour_bits)
+        out[c] = Mux(b >= c_max * c_max, c_max, q)
+    registered = pipe.register({**live, **out}, "out")
+    return {c: registered.pop(c) for c in CHANNELS}, registered
+
+
+# The lighting unit.
+
+def lighting_latency(config):
+    """Clock edges from the acceptance of a fragment to its colour, without stalls."""
+    specs = _specs(config.multiplications())
+    scale = group_latency([specs["scale_l0"], specs["scale_h0"]], config.pipeline)
+    return (dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 1 + scale +
+            lobe_latency(config.lobe) + combine_latency(config))
+
+
+def _stream_signature(formats):
+    return stream.Signature(data.StructLayout({name: shape_of(fmt)
+                                               for name, fmt in formats.items()}))
+
+
+class _StageComponent(wiring.Component):
+    """A stage as a stream component: ``input`` and ``output`` streams of struct payloads
+    (one field per port field, in order; one plain output when there is one field)."""
+
+    def __init__(self, input_formats, output_formats, *, registered_stall):
+        self._registered_stall = registered_stall
+        if len(output_formats) == 1:
+            output = stream.Signature(shape_of(next(iter(output_formats.values()))))
+        else:
+            output = _stream_signature(output_formats)
+        super().__init__({"input": In(_stream_signature(input_formats)), "output": Out(output)})
+
+    def _build(self, datapath):
+        m = Module()
+        pipe = build_stream(m, lambda pipe: datapath(m, pipe),
+                            registered_stall=self._registered_stall,
+                            in_valid=self.input.valid, in_ready=self.input.ready,
+                            out_valid=self.output.valid, out_ready=self.output.ready,
+                            out_payload=self.output.payload)
+        assert pipe.columns == self.latency, (type(self).__name__, pipe.columns, self.latency)
+        return m
+
+
+class LightingUnit(_StageComponent):
+    """The fragment-lighting unit (:mod:`fxshade.model.lighting`) as a stream pipeline.
+
+    Columns: the dot products ``N.N``, ``N.L_i``, ``N.H_i`` (sign and magnitude products) and
+    their sums; the rsqrt of ``N.N`` (range reduction, seed ROM, Newton-Raphson), the dots
+    riding along; the magnitudes ``|d|' = round(|d| 2**-e)`` and the gates ``N.L_i > 0``; the
+    scalings ``|d|' y``; the lobes, one lane per light, the diffuse terms and the material
+    riding along; the colour combine. One fragment per clock; the pipeline stalls as a whole
+    (the stall a register with ``pipeline.registered_stall``).
+
+    Parameters
+    ----------
+    config : LightingConfig, optional
+    behavioural_dsp : bool
+        Build the DSP multipliers of the ``ecp5`` mapping from Amaranth arithmetic.
+
+    Members
+    -------
+    input : ``In(stream.Signature(StructLayout(...)))``
+        One field per input of :func:`fxshade.model.lighting.lighting_fields`.
+    output : ``Out(stream.Signature(StructLayout({"r", "g", "b"})))``
+        The colour codes, equal to :func:`fxshade.model.lighting.lighting_evaluate`.
+    """
+
+    def __init__(self, config=None, *, behavioural_dsp=False):
+        config = LightingConfig() if config is None else config
+        if not isinstance(config, LightingConfig):
+            raise TypeError(f"config must be a LightingConfig, not {type(config).__name__}")
+        self._config = config
+        self._behavioural_dsp = bool(behavioural_dsp)
+        inputs, outputs = lighting_fields(config)
+        super().__init__(inputs, outputs, registered_stall=config.pipeline.registered_stall)
+
+    @property
+    def latency(self):
+        return lighting_latency(self._config)
+
+    def elaborate(self, platform):
+        return self._build(self._datapath)
+
+    def _datapath(self, m, pipe):
+        config = self._config
+        behavioural = self._behavioural_dsp
+        payload = self.input.payload
+        inputs, _ = lighting_fields(config)
+        values = {name: getattr(payload, name) for name in inputs}
+        vectors = [f"{v}{light}" for light in range(config.lights) for v in "lh"]
+        colours = {name: value for name, value in values.items()
+                   if name.startswith(("ka", "kd", "ks", "la", "lc"))}
+        pipe.carry = {**colours, "n": values["n"]}
+        live = dots_datapath(m, pipe, config, values, vectors, behavioural_dsp=behavioural)
+        y, e, live = rsqrt_datapath(m, pipe, config.rsqrt, live.pop("x"), config.pipeline,
+                                    behavioural_dsp=behavioural, live=live)
+        # |d|' = round(|d| 2**-e) at dot_frac bits; the gates N.L > 0.
+        magnitude_fmt = config.dot_magnitude_format
+        rsqrt = config.rsqrt
+        columns = {"y": y}
+        for vector in vectors:
+            dot = live.pop(f"dot_{vector}")
+            magnitude, negative = _magnitude(dot)
+            shifted = None
+            for shift in rsqrt.shifts:
+                candidate = _round_shift(m, magnitude, config.dot_exact_frac -
+                                         magnitude_fmt.frac_bits + shift,
+                                         magnitude_fmt.word_bits, f"dot_{vector}_{shift}")
+                shifted = candidate if shifted is None else Mux(e == shift, candidate, shifted)
+            columns[f"mag_{vector}"] = shifted
+            if vector.startswith("h"):
+                columns[f"neg_{vector}"] = negative
+            else:
+                columns[f"gate_{vector}"] = ~negative & dot.any()
+        live = pipe.register(columns, "dot_magnitudes")
+        specs = _specs(config.multiplications())
+        requests = {f"scaled_{vector}": (specs[f"scale_{vector}"], live[f"mag_{vector}"],
+                                         live["y"]) for vector in vectors}
+        for vector in vectors:
+            live.pop(f"mag_{vector}")
+        live.pop("y")
+        live = products(m, pipe, live, requests, config.pipeline, behavioural_dsp=behavioural,
+                        name="scale")
+        shift = magnitude_fmt.frac_bits + rsqrt.y_format.frac_bits - config.cos_frac
+        cos_fmt = config.cos_format
+        lanes = []
+        for light in range(config.lights):
+            lane = {}
+            for v in "lh":
+                vector = f"{v}{light}"
+                rounded = _round_shift(m, live.pop(f"scaled_{vector}"), shift,
+                                       cos_fmt.word_bits - 1, f"scale_{vector}")
+                if v == "h":
+                    signed_value = Mux(live.pop(f"neg_{vector}"), -rounded, rounded)
+                    lane["cos"] = signed_value[:cos_fmt.word_bits].as_signed()
+                else:
+                    gate = live.pop(f"gate_{vector}")
+                    lane["gate"] = gate
+                    lane["diffuse"] = Mux(gate, narrow(rounded, config.diffuse_format.word_bits),
+                                          0)
+            lanes.append(lane)
+        assert not live, sorted(live)
+        # The lobes: lane 0 on the main pipe with the material and every lane's diffuse term
+        # and gate carried; the other lanes on forks of it, in the same columns.
+        n = pipe.carry.pop("n")
+        for light, lane in enumerate(lanes):
+            pipe.carry[f"diffuse{light}"] = lane["diffuse"]
+            pipe.carry[f"gate{light}"] = lane["gate"]
+        forks = [pipe] + [pipe.fork() for _ in lanes[1:]]
+        specular = []
+        for light, (lane, lane_pipe) in enumerate(zip(lanes, forks)):
+            specular.append(lobe_datapath(m, lane_pipe, config.lobe, cos=lane["cos"], n=n,
+                                          behavioural_dsp=behavioural, prefix=f"lobe{light}_"))
+        pipe.join(forks[1:])
+        carried = pipe.carry
+        pipe.carry = {}
+        diffuse = [carried.pop(f"diffuse{light}") for light in range(config.lights)]
+        gated = [Mux(carried.pop(f"gate{light}"), s, 0) for light, s in enumerate(specular)]
+        out, rest = combine_datapath(m, pipe, config, carried, diffuse, gated)
+        assert not rest, sorted(rest)
+        return _cat_fields(out)
+
+
+def _cat_fields(out):
+    return Cat(*(out[c] for c in CHANNELS))
+
+
+class RsqrtUnit(_StageComponent):
+    """The rsqrt stage alone: ``x`` in, ``y`` and ``e`` out (:class:`RsqrtConfig`)."""
+
+    def __init__(self, config=None, pipeline=None, *, behavioural_dsp=False):
+        from fxshade.model.config import Pipeline
+        self._config = RsqrtConfig() if config is None else config
+        self._pipeline = Pipeline() if pipeline is None else pipeline
+        self._behavioural_dsp = bool(behavioural_dsp)
+        super().__init__({"x": self._config.x},
+                         {"y": self._config.y_format, "e": self._config.shift_format},
+                         registered_stall=self._pipeline.registered_stall)
+
+    @property
+    def latency(self):
+        return rsqrt_latency(self._config, self._pipeline)
+
+    def elaborate(self, platform):
+        def datapath(m, pipe):
+            y, e, _ = rsqrt_datapath(m, pipe, self._config, self.input.payload.x,
+                                     self._pipeline, behavioural_dsp=self._behavioural_dsp)
+            return Cat(y, e)
+        return self._build(datapath)
+
+
+class DotUnit(_StageComponent):
+    """The dot-product stage alone: ``N`` and one vector ``V`` in, ``N.N`` and ``N.V`` out,
+    exact, at the formats of a :class:`LightingConfig` (``V`` as its ``L``)."""
+
+    def __init__(self, config=None, *, behavioural_dsp=False):
+        self._config = (LightingConfig() if config is None else config).replace(lights=1)
+        self._behavioural_dsp = bool(behavioural_dsp)
+        inputs = {f"n{axis}": self._config.normal_format for axis in _AXES}
+        inputs.update({f"v{axis}": self._config.direction_format for axis in _AXES})
+        super().__init__(inputs, {"nn": self._config.x_format, "nv": self._config.dot_format},
+                         registered_stall=self._config.pipeline.registered_stall)
+
+    @property
+    def latency(self):
+        return dot_latency(self._config)
+
+    def elaborate(self, platform):
+        def datapath(m, pipe):
+            payload = self.input.payload
+            values = {f"n{axis}": getattr(payload, f"n{axis}") for axis in _AXES}
+            values.update({f"l0{axis}": getattr(payload, f"v{axis}") for axis in _AXES})
+            # The stage's h0 products are not built: only one vector.
+            live = dots_datapath(m, pipe, self._config, values, ["l0"],
+                                 behavioural_dsp=self._behavioural_dsp)
+            return Cat(live["x"], live["dot_l0"])
+        return self._build(datapath)
+
+
+class CombineUnit(_StageComponent):
+    """The colour-combine stage alone: the gated ``D_i`` and ``S_i`` codes and the colours
+    in, ``{r, g, b}`` out, at the formats of a :class:`LightingConfig`."""
+
+    def __init__(self, config=None):
+        self._config = LightingConfig() if config is None else config
+        super().__init__(combine_fields(self._config), lighting_fields(self._config)[1],
+                         registered_stall=self._config.pipeline.registered_stall)
+
+    @property
+    def latency(self):
+        return combine_latency(self._config)
+
+    def elaborate(self, platform):
+        config = self._config
+
+        def datapath(m, pipe):
+            payload = self.input.payload
+            values = {name: getattr(payload, name) for name in combine_fields(config)}
+            diffuse = [values.pop(f"d{light}") for light in range(config.lights)]
+            specular = [values.pop(f"s{light}") for light in range(config.lights)]
+            out, _ = combine_datapath(m, pipe, config, values, diffuse, specular)
+            return _cat_fields(out)
+        return self._build(datapath)
+
+
+def combine_fields(config):
+    """The input fields of the combine stage: ``d{i}`` and ``s{i}`` per light (gated), then
+    the colour fields of the lighting unit, in its order."""
+    inputs, _ = lighting_fields(config)
+    fields = {}
+    for light in range(config.lights):
+        fields[f"d{light}"] = config.diffuse_format
+        fields[f"s{light}"] = config.specular_format
+    fields.update({name: fmt for name, fmt in inputs.items()
+                   if name.startswith(("ka", "kd", "ks", "la", "lc"))})
+    return fields
