@@ -78,12 +78,18 @@ def _magnitude(value):
     return narrow(Mux(negative, -value, value).as_unsigned(), len(value)), negative
 
 
-def _align(value, from_frac, to_frac, width):
+def _align(m, value, from_frac, to_frac, width, name):
     """Unsigned ``value`` from ``from_frac`` to ``to_frac`` fraction bits, truncated or shifted
-    left exactly, as ``width`` bits."""
-    if from_frac >= to_frac:
-        return narrow(value[from_frac - to_frac:], width)
-    return narrow(value << (to_frac - from_frac), width)
+    left exactly, as ``width`` bits (the caller guarantees the range); the dropped bits are
+    named unused."""
+    if from_frac < to_frac:
+        return narrow(value << (to_frac - from_frac), width)
+    drop = from_frac - to_frac
+    if drop:
+        name_unused(m, value[:drop], f"{name}_low")
+    if len(value) > drop + width:
+        name_unused(m, value[drop + width:], f"{name}_high")
+    return narrow(value[drop:], width)
 
 
 def _round_shift(m, value, shift, width, name):
@@ -93,6 +99,8 @@ def _round_shift(m, value, shift, width, name):
         return narrow(value << -shift, width)
     total = value + (1 << (shift - 1))
     name_unused(m, total[:shift], name)
+    if len(total) > shift + width:
+        name_unused(m, total[shift + width:], f"{name}_high")
     return narrow(total[shift:], width)
 
 
@@ -154,8 +162,8 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
         y = live["y"]
         live = products(m, pipe, live, {"y2": (specs[f"{name}_square"], y, y)}, pipeline,
                         behavioural_dsp=behavioural_dsp, name=f"{name}_square")
-        m_t = _align(live["m"], config.m_frac, frac, 1 + frac)
-        y2_t = _align(live.pop("y2"), 2 * y_frac, frac, 2 + frac)
+        m_t = _align(m, live["m"], config.m_frac, frac, 1 + frac, f"{name}_m")
+        y2_t = _align(m, live.pop("y2"), 2 * y_frac, frac, 2 + frac, f"{name}_y2")
         live = products(m, pipe, live, {"p": (specs[f"{name}_m"], m_t, y2_t)}, pipeline,
                         behavioural_dsp=behavioural_dsp, name=f"{name}_m")
         product = live.pop("p")
