@@ -139,9 +139,18 @@ def unit_from_args(args):
     """The unit a hardware command acts on: ``--design`` at the configuration's formats, else
     the unit of a sidecar given to ``--config`` (its kind and configuration, the flags
     applied to a lobe's), else the lobe of the configuration."""
+    from fxshade.hdl.lighting_units import LIGHTING_DESIGNS
     from fxshade.hdl.units import Lobe, design_unit
+    from fxshade.sim.cli.lighting_options import lighting_unit_from_args
     design = getattr(args, "design", None)
     base = base_unit_from_args(args)
+    if design in LIGHTING_DESIGNS or (design is None and base is not None and
+                                      base.kind in LIGHTING_DESIGNS):
+        design = design or base.kind
+        if base is not None and base.kind != design:
+            raise ValueError(f"--design {design} contradicts --config, the sidecar of a "
+                             f"{base.kind} unit")
+        return lighting_unit_from_args(args, design)
     if base is not None and base.kind != "lobe":
         if design is not None and design != base.kind:
             raise ValueError(f"--design {design} contradicts --config, the sidecar of a "

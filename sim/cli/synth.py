@@ -17,9 +17,14 @@ def add_arguments(parser):
     add_config_arguments(parser, pipeline=True)
     parser.add_argument("--target", choices=tuple(TARGETS), default="ecp5",
                         help="FPGA family (default ecp5)")
-    parser.add_argument("--design", choices=DESIGNS, default="lobe",
+    from fxshade.hdl.lighting_units import LIGHTING_DESIGNS
+    from fxshade.sim.cli.lighting_options import add_lighting_arguments
+    parser.add_argument("--design", choices=DESIGNS + LIGHTING_DESIGNS, default="lobe",
                         help="the lobe unit (default), Lyon g = 8 or 32, Schlick, exact pow, or "
-                             "a lone 18x18 multiplier; all at the configuration's formats")
+                             "a lone 18x18 multiplier; all at the configuration's formats; or "
+                             "the fragment-lighting unit (light) or one of its stages (rsqrt, "
+                             "dot, combine), with the lighting flags")
+    add_lighting_arguments(parser)
     parser.add_argument("--device", help="ecp5: 12k, 25k (default), 45k, 85k; ice40: up5k "
                                          "(default), u4k, hx8k, ...; xilinx: xc7 (default), xcu")
     parser.add_argument("--package", help="nextpnr package (default CABGA256 on ECP5, sg48 "
@@ -35,13 +40,18 @@ def add_arguments(parser):
 
 
 def run(args):
-    config = config_from_args(args)
     check_frequency(args.freq)
     device = default_device(args.target, args.device, args.package, args.speed)
     if args.freq is not None and not 1 <= args.freq <= 2000:
         raise ValueError(f"--freq must lie in [1, 2000] MHz, not {args.freq}")
     note_first_yosys("fxshade synth")
-    design = build_design(args.design, config)
+    from fxshade.hdl.lighting_units import LIGHTING_DESIGNS
+    if args.design in LIGHTING_DESIGNS:
+        from fxshade.sim.cli.options import unit_from_args
+        from fxshade.sim.synthesis.designs import design_from_unit
+        design = design_from_unit(unit_from_args(args), args.design)
+    else:
+        design = build_design(args.design, config_from_args(args))
     print(f"fxshade synth: {design.description} on {device.describe()}; {WASM_NOTE}",
           file=sys.stderr, flush=True)
     with tempfile.TemporaryDirectory(prefix="fxshade-synth-") as scratch:

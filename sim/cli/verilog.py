@@ -31,10 +31,15 @@ def add_arguments(parser):
 
 
 def add_design_argument(parser):
+    from fxshade.hdl.lighting_units import LIGHTING_DESIGNS
     from fxshade.hdl.units import DESIGNS
-    parser.add_argument("--design", choices=DESIGNS, default=None,
+    from fxshade.sim.cli.lighting_options import add_lighting_arguments
+    parser.add_argument("--design", choices=DESIGNS + LIGHTING_DESIGNS, default=None,
                         help="the unit: the lobe (default), Lyon g = 8 or 32, Schlick or the "
-                             "exact pow, at the configuration's cos, n and output formats")
+                             "exact pow, at the configuration's cos, n and output formats; or "
+                             "the fragment-lighting unit (light) or one of its stages (rsqrt, "
+                             "dot, combine), with the lighting flags")
+    add_lighting_arguments(parser)
 
 
 def run(args):

@@ -13,8 +13,8 @@ from fxshade.hdl.units import DESIGNS as UNIT_DESIGNS, design_unit, lyon_config
 from fxshade.model import DatapathConfig
 from fxshade.model.targets import LONE_MULTIPLIER_BITS, MULTIPLIER_MAPPINGS
 
-__all__ = ["DESIGNS", "Design", "build_design", "lyon_config", "lobe_with_multiplier",
-           "LONE_MULTIPLIER_BITS"]
+__all__ = ["DESIGNS", "Design", "build_design", "design_from_unit", "lyon_config",
+           "lobe_with_multiplier", "LONE_MULTIPLIER_BITS"]
 
 
 #: Names of the designs, in the order of reports.
@@ -108,6 +108,15 @@ def _lone_multiplier(dsp):
             f"{bits} x {bits} {dsp} Multiplier between fabric registers")
 
 
+def design_from_unit(unit, name=None):
+    """The :class:`Design` of any unit (:mod:`fxshade.hdl.units`), named ``name`` (default:
+    the unit's kind)."""
+    from fxshade.hdl.export import rtlil_text, verilog
+    text, sidecar = verilog(unit)
+    return Design(name or unit.kind, unit.name, text, sidecar["latency_cycles"],
+                  unit.description, unit, rtlil_text(unit))
+
+
 def build_design(name, config=None, *, dsp=None):
     """Build one of :data:`DESIGNS` at the formats of the lobe configuration ``config``.
 
@@ -138,8 +147,4 @@ def build_design(name, config=None, *, dsp=None):
     if name == "multiplier":
         text, latency, description = _lone_multiplier(config.pipeline.multiplier)
         return Design(name, "lone_multiplier", text, latency, description)
-    from fxshade.hdl.export import rtlil_text, verilog
-    unit = design_unit(name, config)
-    text, sidecar = verilog(unit)
-    return Design(name, unit.name, text, sidecar["latency_cycles"], unit.description, unit,
-                  rtlil_text(unit))
+    return design_from_unit(design_unit(name, config), name)
