@@ -1,0 +1,123 @@
+"""The lighting unit and its stages in RTL: bit-exact to the model in pysim under gaps and
+backpressure, their latencies, their multipliers against the inventory, lint-clean Verilog."""
+
+import re
+
+import numpy as np
+import pytest
+from amaranth.hdl import Fragment
+
+from fxshade.hdl.export import rtlil_text, verilog
+from fxshade.hdl.lighting import LightingUnit
+from fxshade.hdl.lighting_units import LIGHTING_DESIGNS, Combine, Dot, Light, Rsqrt
+from fxshade.hdl.units import unit_from_dict, unit_from_sidecar
+from fxshade.model.config import Pipeline
+from fxshade.model.lighting import LightingConfig
+from fxshade.model.rsqrt import RsqrtConfig
+from fxshade.model.tiling import dsp_blocks
+from fxshade.sim.tools.verilator import lint
+from fxshade.sim.verify.stream import run_stream
+
+CONFIGS = {
+    "default": LightingConfig(),
+    "three_lights": LightingConfig(lights=3),
+    "wide": LightingConfig(colour_bits=10, n_max=1000, normalization="none"),
+    "two_steps": LightingConfig(table_bits=6, table_frac=8, rsqrt_steps=(14, 22),
+                                pipeline=Pipeline(registered_stall=True)),
+    "ecp5": LightingConfig(pipeline=Pipeline(multiplier="ecp5", split_adders=True,
+                                             registered_stall=True)),
+}
+
+
+def _check_stream(unit, inputs, seed=3):
+    record = run_stream(unit, inputs, seed=seed, gaps=0.3, backpressure=0.3,
+                        behavioural_dsp=True)
+    assert record.protocol_errors == []
+    expected = unit.evaluate(inputs)
+    for field, codes in expected.items():
+        got = record.outputs if len(expected) == 1 else record.outputs[field]
+        np.testing.assert_array_equal(got, codes, err_msg=field)
+    assert set(record.latencies) == {unit.latency}
+    assert record.stalls
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_light_is_bit_exact_with_gaps_and_backpressure(name):
+    unit = Light(CONFIGS[name])
+    corners = unit.corner_inputs()
+    # Every fifth corner and some random fragments: pysim runs a few hundred cycles a second.
+    inputs = {field: np.concatenate([corners[field][::5], codes]) for field, codes in
+              unit.random_inputs(40, seed=11).items()}
+    _check_stream(unit, inputs)
+
+
+@pytest.mark.parametrize("unit", [Rsqrt(), Rsqrt(RsqrtConfig(table_bits=5, table_frac=7,
+                                                             steps=(12, 20)),
+                                                 registered_stall=True),
+                                  Dot(), Combine(), Combine(LightingConfig(lights=2))],
+                         ids=["rsqrt", "rsqrt2", "dot", "combine", "combine2"])
+def test_stages_are_bit_exact(unit):
+    corners = unit.corner_inputs()
+    inputs = {field: np.concatenate([corners[field][:60], codes]) for field, codes in
+              unit.random_inputs(60, seed=5).items()}
+    _check_stream(unit, inputs)
+
+
+def test_rsqrt_stage_over_every_code_of_a_small_format():
+    config = RsqrtConfig(x=RsqrtConfig().x.__class__(False, 12, 10), x_min=0.25, x_max=1.0,
+                         table_bits=4, table_frac=6, steps=(10,))
+    unit = Rsqrt(config)
+    inputs = next(unit.exhaustive_blocks())
+    assert len(inputs["x"]) == unit.exhaustive_count == config.x_max_code - config.x_min_code + 1
+    _check_stream(unit, inputs)
+
+
+@pytest.mark.parametrize("name", ["default", "three_lights", "ecp5"])
+def test_latency_is_the_columns_built(name):
+    # The component asserts that its columns equal the latency while it elaborates.
+    component = LightingUnit(CONFIGS[name], behavioural_dsp=True)
+    Fragment.get(component, None)
+    assert component.latency == Light(CONFIGS[name]).latency
+
+
+def test_dsp_blocks_are_those_of_the_inventory():
+    config = CONFIGS["ecp5"]
+    text = rtlil_text(Light(config))
+    dsp = [mul for mul in config.multiplications() if mul.variable and not mul.fabric]
+    blocks = len(re.findall(r"cell \\MULT18X18D ", text))
+    assert blocks == sum(dsp_blocks(m.a_width, m.b_width, "ecp5", square=m.square) for m in dsp)
+    assert blocks <= 28, "the default lighting unit must fit an LFE5U-25F"
+    # The fabric products and the constant division take no block.
+    assert all(mul.fabric for mul in config.multiplications() if mul.name.startswith("k"))
+
+
+@pytest.mark.parametrize("design", LIGHTING_DESIGNS)
+def test_verilog_lints_clean_and_round_trips(design):
+    unit = {"light": Light(), "rsqrt": Rsqrt(), "dot": Dot(), "combine": Combine()}[design]
+    text, sidecar = verilog(unit)
+    returncode, messages = lint(text, top=unit.name)
+    assert returncode == 0, messages
+    assert sidecar["kind"] == design
+    assert unit_from_sidecar(sidecar) == unit
+    assert unit_from_dict(unit.to_dict()) == unit
+    assert set(sidecar["formats"]) == set(unit.input_formats) | set(unit.output_formats)
+
+
+def test_lighting_config_refuses_what_the_rtl_cannot_build():
+    with pytest.raises(ValueError, match="registers='every'"):
+        LightingConfig(pipeline=Pipeline(registers="single"))
+    with pytest.raises(ValueError, match="lights must be an int in \\[1, 8\\]"):
+        LightingConfig(lights=9)
+
+
+def test_light_refuses_inputs_outside_the_contract():
+    unit = Light()
+    inputs = unit.random_inputs(4)
+    short = dict(inputs, nx=np.zeros(4, dtype=np.int64), ny=np.zeros(4, dtype=np.int64),
+                 nz=np.full(4, 100, dtype=np.int64))
+    with pytest.raises(ValueError, match="length in \\[0.5, 1.0\\]"):
+        unit.evaluate(short)
+    with pytest.raises(ValueError, match="n_max"):
+        unit.evaluate(dict(inputs, n=np.full(4, 200, dtype=np.int64)))
+    with pytest.raises(ValueError, match="too many to enumerate"):
+        next(unit.exhaustive_blocks())
