@@ -6,17 +6,30 @@ from fxshade.model import blinn, evaluate, schlick, seed_exact
 from fxshade.model.error import check_measurable
 from fxshade.sim.cli.options import add_config_arguments, config_from_args
 
-HELP = "evaluate the unit at one (cos, n) and compare it with the exact and float lobes"
+HELP = ("evaluate the unit at one (cos, n) and compare it with the exact and float lobes; or "
+        "the lighting unit at one fragment (--design light)")
 
 
 def add_arguments(parser):
-    parser.add_argument("--cos", type=float, required=True, help="cosine N.H, a real number")
+    from fxshade.sim.cli.light import add_eval_arguments
+    from fxshade.sim.cli.lighting_options import add_lighting_arguments
+    parser.add_argument("--design", choices=["lobe", "light"], default="lobe",
+                        help="the lobe (default) or the fragment-lighting unit")
+    parser.add_argument("--cos", type=float, help="cosine N.H, a real number (the lobe)")
     parser.add_argument("--n", type=float,
                         help="specular exponent, a real number (required unless --n-const)")
     add_config_arguments(parser)
+    add_lighting_arguments(parser)
+    add_eval_arguments(parser)
 
 
 def run(args):
+    if args.design == "light":
+        from fxshade.sim.cli.light import run_eval
+        from fxshade.sim.cli.options import unit_from_args
+        return run_eval(args, unit_from_args(args))
+    if args.cos is None:
+        raise ValueError("--cos is required for the lobe")
     config = config_from_args(args)
     cos_code = int(config.cos.quantize(args.cos, saturate=False, name="--cos"))
     if args.n is None:

@@ -29,7 +29,13 @@ def add_arguments(parser):
     parser.add_argument("--max-gb", type=float, default=DEFAULT_MAX_GB, metavar="GB",
                         help=f"refuse an --exhaustive output larger than GB gigabytes "
                              f"(default {DEFAULT_MAX_GB:g})")
+    parser.add_argument("--design", choices=["lobe", "light"], default="lobe",
+                        help="the lobe (default), or the fragment-lighting unit: its corner "
+                             "fragments and --count random ones, as CSV whose header names the "
+                             "ports (in_nx, ..., out_r, out_g, out_b)")
     add_config_arguments(parser)
+    from fxshade.sim.cli.lighting_options import add_lighting_arguments
+    add_lighting_arguments(parser)
 
 
 def _check_size(config, fmt, max_gb):
@@ -47,6 +53,12 @@ def _check_size(config, fmt, max_gb):
 
 
 def run(args):
+    if args.design == "light":
+        from fxshade.sim.cli.light import run_vectors
+        from fxshade.sim.cli.options import unit_from_args
+        check_output_file(args.output, "--output")
+        check_not_inputs([("--output", args.output)], [("--config", args.config)])
+        return run_vectors(args, unit_from_args(args), args.output)
     config = config_from_args(args)
     fmt = args.format or ("hex" if args.output.endswith((".hex", ".mem")) else "csv")
     check_output_file(args.output, "--output")

@@ -9,7 +9,7 @@ from fxshade.sim.files import atomic_files, atomic_write
 
 __all__ = ["random_inputs", "exhaustive_count", "exhaustive_bytes", "exhaustive_blocks",
            "exhaustive_inputs", "golden_blocks", "write_csv", "write_hex", "hex_lines",
-           "atomic_files", "atomic_write"]
+           "atomic_files", "atomic_write", "write_unit_csv", "unit_golden_blocks"]
 
 
 def random_inputs(config, count, seed):
@@ -101,3 +101,29 @@ def write_hex(stem, blocks, config, *, flag="--output"):
                 file.write(hex_lines(codes, fmt.word_bits))
             rows += len(block[0])
     return paths, rows
+
+
+def unit_golden_blocks(unit, blocks):
+    """``(inputs, outputs)`` for each ``{field: codes}`` block of any unit, the outputs from
+    its model."""
+    for inputs in blocks:
+        yield inputs, unit.evaluate(inputs)
+
+
+def write_unit_csv(path, unit, blocks, *, flag="--output"):
+    """Write the golden vectors of any unit as CSV: a header of the Verilog port names of
+    every input and output field (``in_<field>``, ``out_<field>``, codes as signed decimal
+    integers; the sidecar's ``formats`` give their meaning), then one row a vector, from
+    ``(inputs, outputs)`` blocks. Returns the number of rows."""
+    in_fields, out_fields = list(unit.input_formats), list(unit.output_formats)
+    rows = 0
+    with atomic_files([path], flag=flag) as (file,):
+        file.write(",".join([f"in_{f}" for f in in_fields] + [f"out_{f}" for f in out_fields])
+                   + "\n")
+        for inputs, outputs in blocks:
+            columns = [inputs[f].tolist() for f in in_fields] + \
+                [outputs[f].tolist() for f in out_fields]
+            file.write("".join(",".join(map(str, row)) + "\n" for row in zip(*columns)))
+            rows += len(columns[0])
+    return rows
+
