@@ -37,7 +37,7 @@ from .constmul import constant_multiply
 from .fixed import name_unused, narrow
 
 __all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency", "fabric_product",
-           "build_product", "product_latency",
+           "fabric_latency", "build_product", "product_latency",
            "square_latency", "rows_square", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
            "ECP5_DSP_LATENCY"]
 
@@ -502,22 +502,44 @@ def rows_square(a, target):
     return total[:2 * width]
 
 
-def fabric_product(a, b):
-    """``a * b`` as gated rows of ``a`` summed by a balanced adder tree, one row per bit of
-    ``b`` (the narrow operand, such as a colour code): no DSP block on any target. Exact,
-    ``len(a) + len(b)`` bits."""
+def fabric_latency(b_width):
+    """Enabled clock edges of :func:`fabric_product` with a ``b_width``-bit narrow operand:
+    one per level of its adder tree (the gated rows and the first level in the first)."""
+    return max(1, (b_width - 1).bit_length())
+
+
+def fabric_product(m, a, b, *, enable, name):
+    """``a * b`` as gated rows of ``a``, one per bit of ``b`` (the narrow operand, such as a
+    colour code), summed by a binary tree with a register after each level, under the clock
+    enable ``enable``: no DSP block on any target, one carry chain a column. Exact,
+    ``len(a) + len(b)`` bits, :func:`fabric_latency` edges after the operands."""
+    width = len(a) + len(b)
+    # An AND with the bit, not a multiplexer to 0, which Yosys would make a register's
+    # synchronous reset sharing a LUT with the clock enable.
     rows = [(a & b[index].replicate(len(a))) << index for index in range(len(b))]
-    while len(rows) > 1:
-        rows = [rows[i] + rows[i + 1] if i + 1 < len(rows) else rows[i]
+    level = 0
+    while len(rows) > 1 or level == 0:
+        sums = [rows[i] + rows[i + 1] if i + 1 < len(rows) else rows[i]
                 for i in range(0, len(rows), 2)]
-    return narrow(rows[0], len(a) + len(b))
+        rows = []
+        for index, value in enumerate(sums):
+            reg = Signal(min(len(value), width), name=f"{name}_l{level}_{index}",
+                         reset_less=True)
+            with m.If(enable):
+                m.d.sync += reg.eq(narrow(value, len(reg)))
+            rows.append(reg)
+        level += 1
+    assert level == fabric_latency(len(b)), (level, len(b))
+    return narrow(rows[0], width)
 
 
 def product_latency(spec, pipeline):
     """The latency :func:`build_product` gives the multiplication ``spec`` under the
     :class:`~fxshade.model.config.Pipeline` ``pipeline``, without building it."""
     mapping = pipeline.multiplier
-    if not spec.variable or spec.fabric or mapping == "generic" or mapping in PLAIN_MAPPINGS:
+    if spec.variable and spec.fabric:
+        return fabric_latency(spec.b_width)
+    if not spec.variable or mapping == "generic" or mapping in PLAIN_MAPPINGS:
         return 0
     if spec.square:
         return square_latency(spec.a_width, mapping, pipeline.split_adders)
@@ -546,7 +568,7 @@ def build_product(m, spec, a, b=None, *, mapping, enable, behavioural=False, spl
         return constant_multiply(a, spec.constant), 0
     assert len(b) == spec.b_width, (name, len(b), spec)
     if spec.fabric:
-        return fabric_product(a, b), 0
+        return fabric_product(m, a, b, enable=enable, name=name), fabric_latency(len(b))
     if mapping == "generic":
         return a * b, 0
     if mapping in PLAIN_MAPPINGS:

@@ -63,13 +63,17 @@ def products(m, pipe, live, requests, pipeline, *, behavioural_dsp=False, name):
             if latency == index:
                 live[key] = value
         live = pipe.register(live, f"{name}{index}" if columns > 1 else name)
+    # The products that end in a register of their own on the last column.
+    live.update({key: value for key, (value, latency) in built.items() if latency == columns})
+    assert set(requests) <= set(live), sorted(set(requests) - set(live))
     return live
 
 
 def group_latency(specs, pipeline):
     """The columns of :func:`products` for the records ``specs``: the slowest product's
-    latency and one register column."""
-    return max(product_latency(spec, pipeline) for spec in specs) + 1
+    latency (a DSP multiplier's or a fabric product's ends in a register), at least one
+    column (for a combinational product)."""
+    return max(1, max(product_latency(spec, pipeline) for spec in specs))
 
 
 def _magnitude(value):
@@ -117,7 +121,7 @@ def rsqrt_latency(config, pipeline):
     columns = 2
     for step in range(len(config.steps)):
         columns += sum(group_latency([specs[f"rsqrt{step}_{part}"]], pipeline)
-                       for part in ("square", "m", "h")) + 1
+                       for part in ("square", "m", "h")) + 2
     return columns
 
 
@@ -172,11 +176,12 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
         h_bits = config.h_bits[step]
         h = (C(1 << frac, frac + 2) - product[frac:]).as_signed()
         name_unused(m, h[h_bits - 1:] ^ h[-1].replicate(len(h) - h_bits + 1), f"{name}_h_top")
-        h_magnitude, h_negative = _magnitude(h[:h_bits].as_signed())
+        live = pipe.register({**live, "h": h[:h_bits].as_signed()}, f"{name}_h")
+        h_magnitude, h_negative = _magnitude(live.pop("h"))
         name_unused(m, h_magnitude[h_bits - 1:], f"{name}_h_magnitude")
         live = products(m, pipe, {**live, "h_negative": h_negative},
                         {"yh": (specs[f"{name}_h"], live["y"], h_magnitude[:h_bits - 1])},
-                        pipeline, behavioural_dsp=behavioural_dsp, name=f"{name}_h")
+                        pipeline, behavioural_dsp=behavioural_dsp, name=f"{name}_yh")
         # y' = y + y h / 2, rounded to nearest at the step's bits.
         yh, negative = live.pop("yh"), live.pop("h_negative")
         base = (live.pop("y") << (frac + 1)) + (1 << y_frac)
@@ -197,7 +202,7 @@ def dot_latency(config):
     group = [specs[f"normal_square_{axis}"] for axis in _AXES]
     for light in range(config.lights):
         group += [specs[f"dot_{v}{light}{axis}"] for v in "lh" for axis in _AXES]
-    return group_latency(group, config.pipeline) + 1
+    return group_latency(group, config.pipeline) + 3
 
 
 def dots_datapath(m, pipe, config, inputs, vectors, *, behavioural_dsp=False, live=None):
@@ -221,16 +226,25 @@ def dots_datapath(m, pipe, config, inputs, vectors, *, behavioural_dsp=False, li
             signs[f"s_{vector}{axis}"] = negative ^ normal[axis][1]
     live = products(m, pipe, {**(live or {}), **signs}, requests, config.pipeline,
                     behavioural_dsp=behavioural_dsp, name="dots")
-    sums = {"x": narrow(sum(live.pop(f"sq_{axis}") for axis in _AXES),
-                        config.x_format.word_bits)}
+    # The signs applied, then the three terms summed in two columns: one carry chain each.
     width = config.dot_format.word_bits
+    x_width = config.x_format.word_bits
+    terms = {}
     for vector in vectors:
-        terms = []
         for axis in _AXES:
             product = live.pop(f"p_{vector}{axis}")
             negative = live.pop(f"s_{vector}{axis}")
-            terms.append(Mux(negative, -product, product))
-        sums[f"dot_{vector}"] = (terms[0] + terms[1] + terms[2])[:width].as_signed()
+            terms[f"t_{vector}{axis}"] = Mux(negative, -product, product)[:width].as_signed()
+    live = pipe.register({**live, **terms}, "dot_signed")
+    partial = {"x01": narrow(live.pop("sq_x") + live.pop("sq_y"), x_width)}
+    for vector in vectors:
+        partial[f"d01_{vector}"] = (live.pop(f"t_{vector}x") + live.pop(f"t_{vector}y"))[
+            :width].as_signed()
+    live = pipe.register({**live, **partial}, "dot_partial")
+    sums = {"x": narrow(live.pop("x01") + live.pop("sq_z"), x_width)}
+    for vector in vectors:
+        sums[f"dot_{vector}"] = (live.pop(f"d01_{vector}") + live.pop(f"t_{vector}z"))[
+            :width].as_signed()
     return pipe.register({**live, **sums}, "dot_sums")
 
 
@@ -240,9 +254,13 @@ def combine_latency(config):
     """Columns of :func:`combine_datapath`: two groups of fabric products, the sum and the
     division with the saturation."""
     specs = _specs(config.multiplications())
-    first = [specs[f"ka{c}"] for c in CHANNELS]
-    second = [specs[f"lc0{c}"] for c in CHANNELS]
-    return group_latency(first, config.pipeline) + group_latency(second, config.pipeline) + 2
+    first = [specs[f"ka{c}"] for c in CHANNELS] + \
+        [specs[f"{k}{light}{c}"] for k in ("kd", "ks") for light in range(config.lights)
+         for c in CHANNELS]
+    second = [specs[f"lc{light}{c}"] for light in range(config.lights) for c in CHANNELS]
+    sum_levels = config.lights.bit_length()  # ceil(log2(lights + 1))
+    return (group_latency(first, config.pipeline) + 1 + group_latency(second, config.pipeline) +
+            sum_levels + 3)
 
 
 def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
@@ -268,36 +286,50 @@ def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
     f = config.combine_frac
     fd = f - config.cos_frac
     fs = f - config.specular_format.frac_bits
-    requests = {}
+    terms = {}
     for c in CHANNELS:
         for light in range(config.lights):
-            term = narrow((live.pop(f"kd{light}{c}") << fd) + (live.pop(f"ks{light}{c}") << fs),
-                          config.term_bits)
-            requests[f"lt{light}{c}"] = (specs[f"lc{light}{c}"], term,
-                                         live.pop(f"lc{light}{c}"))
+            terms[f"term{light}{c}"] = narrow((live.pop(f"kd{light}{c}") << fd) +
+                                              (live.pop(f"ks{light}{c}") << fs),
+                                              config.term_bits)
+    live = pipe.register({**live, **terms}, "combine_term")
+    requests = {f"lt{light}{c}": (specs[f"lc{light}{c}"], live.pop(f"term{light}{c}"),
+                                  live.pop(f"lc{light}{c}"))
+                for c in CHANNELS for light in range(config.lights)}
     live = products(m, pipe, live, requests, pipeline, name="combine_light")
+    # A = ka la 2**F + sum of the lights' terms: a binary tree, a register column a level.
+    width = config.accumulator_bits
+    addends = {c: [live.pop(f"ka{c}") << f] + [live.pop(f"lt{light}{c}")
+                                                for light in range(config.lights)]
+               for c in CHANNELS}
+    level = 0
+    while any(len(values) > 1 for values in addends.values()):
+        summed = {}
+        for c, values in addends.items():
+            for index in range(0, len(values), 2):
+                pair = values[index:index + 2]
+                summed[f"a{c}{index // 2}"] = narrow(sum(pair[1:], pair[0]), width)
+        live = pipe.register({**live, **summed}, f"combine_sum{level}")
+        addends = {c: [live.pop(f"a{c}{index}") for index in range((len(values) + 1) // 2)]
+                   for c, values in addends.items()}
+        level += 1
     c_max = config.colour_max
-    rounded = {}
-    for c in CHANNELS:
-        total = live.pop(f"ka{c}") << f
-        for light in range(config.lights):
-            total = total + live.pop(f"lt{light}{c}")
-        total = narrow(total, config.accumulator_bits)
-        # B = (A + C 2**(F - 1)) >> F: A / (C 2**F) rounded, before the division by C.
-        rounded[f"b{c}"] = _round_shift(m, total + ((c_max - 1) << (f - 1)), f,
-                                        config.rounded_bits, f"combine_{c}")
-    live = pipe.register({**live, **rounded}, "combine_sum")
+    # B = (A + C 2**(F - 1)) >> F: A / (C 2**F) rounded, before the division by C.
+    rounded = {f"b{c}": _round_shift(m, addends[c][0] + ((c_max - 1) << (f - 1)), f,
+                                     config.rounded_bits, f"combine_{c}") for c in CHANNELS}
+    live = pipe.register({**live, **rounded}, "combine_round")
     magic, shift = config.divide_constants
     spec = specs["divide"]
-    out = {}
+    divided = {}
     for c in CHANNELS:
         b = live.pop(f"b{c}")
-        low = b[:spec.a_width]
-        quotient, _ = build_product(m, spec, low, mapping=pipeline.multiplier,
+        quotient, _ = build_product(m, spec, b[:spec.a_width], mapping=pipeline.multiplier,
                                     enable=pipe.enable, name="divide")
         name_unused(m, quotient[:shift], f"divide_{c}")
-        q = narrow(quotient[shift:], config.colour_bits)
-        out[c] = Mux(b >= c_max * c_max, c_max, q)
+        divided[f"q{c}"] = narrow(quotient[shift:], config.colour_bits)
+        divided[f"sat{c}"] = b >= c_max * c_max
+    live = pipe.register({**live, **divided}, "divide")
+    out = {c: Mux(live.pop(f"sat{c}"), c_max, live.pop(f"q{c}")) for c in CHANNELS}
     registered = pipe.register({**live, **out}, "out")
     return {c: registered.pop(c) for c in CHANNELS}, registered
 
@@ -308,7 +340,7 @@ def lighting_latency(config):
     """Clock edges from the acceptance of a fragment to its colour, without stalls."""
     specs = _specs(config.multiplications())
     scale = group_latency([specs["scale_l0"], specs["scale_h0"]], config.pipeline)
-    return (dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 1 + scale +
+    return (dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 2 + scale + 1 +
             lobe_latency(config.lobe) + combine_latency(config))
 
 
@@ -393,51 +425,56 @@ class LightingUnit(_StageComponent):
         live = dots_datapath(m, pipe, config, values, vectors, behavioural_dsp=behavioural)
         y, e, live = rsqrt_datapath(m, pipe, config.rsqrt, live.pop("x"), config.pipeline,
                                     behavioural_dsp=behavioural, live=live)
-        # |d|' = round(|d| 2**-e) at dot_frac bits; the gates N.L > 0.
+        # |d|' = round(|d| 2**-e) at dot_frac bits, the magnitude first; the gates N.L > 0.
         magnitude_fmt = config.dot_magnitude_format
         rsqrt = config.rsqrt
-        columns = {"y": y}
+        columns = {"y": y, "e": e}
         for vector in vectors:
             dot = live.pop(f"dot_{vector}")
-            magnitude, negative = _magnitude(dot)
+            columns[f"abs_{vector}"], negative = _magnitude(dot)
+            if vector.startswith("h"):
+                columns[f"neg_{vector}"] = negative
+            else:
+                columns[f"gate_{vector}"] = ~negative & dot.any()
+        live = pipe.register(columns, "dot_abs")
+        e = live.pop("e")
+        for vector in vectors:
+            magnitude = live.pop(f"abs_{vector}")
             shifted = None
             for shift in rsqrt.shifts:
                 candidate = _round_shift(m, magnitude, config.dot_exact_frac -
                                          magnitude_fmt.frac_bits + shift,
                                          magnitude_fmt.word_bits, f"dot_{vector}_{shift}")
                 shifted = candidate if shifted is None else Mux(e == shift, candidate, shifted)
-            columns[f"mag_{vector}"] = shifted
-            if vector.startswith("h"):
-                columns[f"neg_{vector}"] = negative
-            else:
-                columns[f"gate_{vector}"] = ~negative & dot.any()
-        live = pipe.register(columns, "dot_magnitudes")
+            live[f"mag_{vector}"] = shifted
+        live = pipe.register(live, "dot_magnitudes")
         specs = _specs(config.multiplications())
-        requests = {f"scaled_{vector}": (specs[f"scale_{vector}"], live[f"mag_{vector}"],
+        requests = {f"scaled_{vector}": (specs[f"scale_{vector}"], live.pop(f"mag_{vector}"),
                                          live["y"]) for vector in vectors}
-        for vector in vectors:
-            live.pop(f"mag_{vector}")
         live.pop("y")
         live = products(m, pipe, live, requests, config.pipeline, behavioural_dsp=behavioural,
                         name="scale")
         shift = magnitude_fmt.frac_bits + rsqrt.y_format.frac_bits - config.cos_frac
         cos_fmt = config.cos_format
-        lanes = []
+        rounded = {}
         for light in range(config.lights):
-            lane = {}
             for v in "lh":
                 vector = f"{v}{light}"
-                rounded = _round_shift(m, live.pop(f"scaled_{vector}"), shift,
-                                       cos_fmt.word_bits - 1, f"scale_{vector}")
+                value = _round_shift(m, live.pop(f"scaled_{vector}"), shift,
+                                     cos_fmt.word_bits - 1, f"scale_{vector}")
                 if v == "h":
-                    signed_value = Mux(live.pop(f"neg_{vector}"), -rounded, rounded)
-                    lane["cos"] = signed_value[:cos_fmt.word_bits].as_signed()
+                    # A negative N^.H enters the lobe as 0, which its clamp makes of any
+                    # negative cos: no negation needed.
+                    rounded[f"cos{light}"] = narrow(Mux(live.pop(f"neg_{vector}"), 0, value),
+                                                    cos_fmt.word_bits)
                 else:
                     gate = live.pop(f"gate_{vector}")
-                    lane["gate"] = gate
-                    lane["diffuse"] = Mux(gate, narrow(rounded, config.diffuse_format.word_bits),
-                                          0)
-            lanes.append(lane)
+                    rounded[f"gate{light}"] = gate
+                    rounded[f"diffuse{light}"] = Mux(
+                        gate, narrow(value, config.diffuse_format.word_bits), 0)
+        live = pipe.register({**live, **rounded}, "scale_round")
+        lanes = [{"cos": live.pop(f"cos{light}").as_signed(), "gate": live.pop(f"gate{light}"),
+                  "diffuse": live.pop(f"diffuse{light}")} for light in range(config.lights)]
         assert not live, sorted(live)
         # The lobes: lane 0 on the main pipe with the material and every lane's diffuse term
         # and gate carried; the other lanes on forks of it, in the same columns.
