@@ -37,7 +37,8 @@ __all__ = ["SIDECAR_KEYS", "as_unit", "verilog", "verilog_text", "rtlil_text", "
 
 
 #: The keys of every sidecar, as :func:`sidecar` writes them.
-SIDECAR_KEYS = ("kind", "top", "latency_cycles", "ports", "formats", "config", "options")
+SIDECAR_KEYS = ("kind", "top", "latency_cycles", "samples_per_clock", "ports", "formats",
+                "config", "options")
 
 _UNIT = "unit"
 
@@ -317,7 +318,8 @@ def sidecar(unit=None, name=None):
     for role, (direction, fmt) in port_roles(unit).items():
         ports[role] = {"name": role, "width": 1 if fmt == 1 else fmt.word_bits,
                        "direction": direction}
-    return {"kind": unit.kind, "top": name, "latency_cycles": unit.latency, "ports": ports,
+    return {"kind": unit.kind, "top": name, "latency_cycles": unit.latency,
+            "samples_per_clock": unit.samples_per_clock, "ports": ports,
             "formats": unit.format_dict(), "config": unit.config.to_dict(),
             "options": unit.options()}
 

@@ -118,6 +118,12 @@ class Unit:
         raise NotImplementedError
 
     @property
+    def samples_per_clock(self):
+        """Samples the unit accepts and delivers per clock without stalls (1: a fully
+        pipelined unit)."""
+        return 1
+
+    @property
     def simulatable(self):
         """Whether the emitted Verilog simulates without vendor models (no DSP primitives)."""
         return True
