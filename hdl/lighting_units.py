@@ -11,9 +11,9 @@ from fxshade.model.fragments import corner_fragments, random_fragments
 from fxshade.model.lighting import (CHANNELS, LightingConfig, combine, dot, lighting_evaluate,
                                     lighting_fields, normal_square)
 from fxshade.model.rsqrt import RsqrtConfig, rsqrt_evaluate
-from fxshade.model.targets import MULTIPLIER_BUILDS, PLAIN_MAPPINGS
+from fxshade.model.targets import PLAIN_MAPPINGS
 
-from .unit import Unit
+from .unit import Unit, check_mapping_options
 
 __all__ = ["Light", "Rsqrt", "Dot", "Combine", "LIGHTING_DESIGNS"]
 
@@ -97,11 +97,7 @@ class _StageOptions:
 
     def __init__(self, config=None, *, multiplier="generic", registered_stall=False):
         super().__init__(config)
-        if multiplier not in MULTIPLIER_BUILDS:
-            raise ValueError(f"multiplier must be one of {', '.join(MULTIPLIER_BUILDS)}, "
-                             f"not {multiplier!r}")
-        if not isinstance(registered_stall, bool):
-            raise ValueError(f"registered_stall must be a bool, not {registered_stall!r}")
+        check_mapping_options(multiplier, registered_stall)
         self._pipeline = Pipeline(multiplier=multiplier, registered_stall=registered_stall)
 
     def options(self):

@@ -24,7 +24,24 @@ import numpy as np
 
 from fxshade.model.fixed import FixedFormat, check_codes
 
-__all__ = ["Unit", "port_roles"]
+__all__ = ["Unit", "port_roles", "check_mapping_options"]
+
+
+def check_mapping_options(multiplier, registered_stall):
+    """Validate the options of a unit whose configuration has no pipeline of its own: the
+    multiplier mapping (one of ``MULTIPLIER_BUILDS``) and the registered stall (a bool).
+
+    Raises
+    ------
+    ValueError
+        Naming the option and what it allows.
+    """
+    from fxshade.model.targets import MULTIPLIER_BUILDS
+    if multiplier not in MULTIPLIER_BUILDS:
+        raise ValueError(f"multiplier must be one of {', '.join(MULTIPLIER_BUILDS)}, "
+                         f"not {multiplier!r}")
+    if not isinstance(registered_stall, bool):
+        raise ValueError(f"registered_stall must be a bool, not {registered_stall!r}")
 
 
 def port_roles(unit):

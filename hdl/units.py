@@ -12,9 +12,9 @@ from fxshade.model.baselines import PowConfig, SchlickConfig, pow_evaluate, schl
 from fxshade.model.inputs import corner_cos_n, exhaustive_cos_n_blocks, random_cos_n, \
     uniform_cos_n
 
-from fxshade.model.targets import MULTIPLIER_BUILDS, PLAIN_MAPPINGS
+from fxshade.model.targets import PLAIN_MAPPINGS
 
-from .unit import Unit
+from .unit import Unit, check_mapping_options
 
 __all__ = ["Lobe", "Schlick", "Pow", "DESIGNS", "design_unit", "lyon_config", "unit_from_dict",
            "unit_from_sidecar"]
@@ -156,11 +156,7 @@ class _Baseline(_CosNUnit):
 
     def __init__(self, config=None, *, multiplier="generic", registered_stall=False):
         super().__init__(config)
-        if multiplier not in MULTIPLIER_BUILDS:
-            raise ValueError(f"multiplier must be one of {', '.join(MULTIPLIER_BUILDS)}, "
-                             f"not {multiplier!r}")
-        if not isinstance(registered_stall, bool):
-            raise ValueError(f"registered_stall must be a bool, not {registered_stall!r}")
+        check_mapping_options(multiplier, registered_stall)
         self._multiplier = multiplier
         self._registered_stall = registered_stall
 
