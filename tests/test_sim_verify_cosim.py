@@ -113,8 +113,9 @@ def test_mismatches_are_reported(builds):
     assert not report.ok
     assert len(report.first_mismatches) == 5
     for mismatch in report.first_mismatches:
-        assert mismatch.expected == evaluate(mismatch.cos_code, mismatch.n_code, other)
-        assert mismatch.got == evaluate(mismatch.cos_code, mismatch.n_code, config)
+        assert mismatch.expected == {"y": evaluate(mismatch.cos_code, mismatch.n_code, other)}
+        assert mismatch.got == {"y": evaluate(mismatch.cos_code, mismatch.n_code, config)}
+        assert mismatch.fields == ("y",)
         assert str(mismatch).startswith(f"cos code {mismatch.cos_code}, n code ")
     assert "mismatch: cos code" in report.summary()
 
