@@ -548,6 +548,32 @@ def test_fields_unit_exhaustive_grid(fields_build):
         V.cosim_exhaustive(FIELDS, n_codes=[1], build=fields_build)
 
 
+def test_fields_unit_in_many_blocks_and_chunks(fields_build, monkeypatch):
+    """Inputs cross several blocks of the harness's file mode (the last one short) and outputs
+    several comparison chunks: the same outputs, in order, as in one block."""
+    inputs = FIELDS.uniform_inputs(10_007, seed=4)
+    whole, _ = V.simulate(fields_build, inputs, backpressure=0.2, gaps=0.1)
+    monkeypatch.setattr(V, "INPUT_BLOCK_CODES", 3 * 1000)
+    monkeypatch.setattr(V, "CHUNK_VECTORS", 4096)
+    split, report = V.simulate(fields_build, inputs, backpressure=0.2, gaps=0.1)
+    assert report.protocol_error is None
+    expected = FIELDS.evaluate(inputs)
+    for name in expected:
+        np.testing.assert_array_equal(split[name], expected[name])
+        np.testing.assert_array_equal(whole[name], expected[name])
+    calls = []
+    report = V.cosim_vectors(FIELDS, inputs, build=fields_build, backpressure=0.2, gaps=0.1,
+                             progress=lambda done, total: calls.append(done))
+    assert report.ok, report.summary()
+    assert calls == [4096, 8192, 10_007]
+    wrong = FieldsUnit(dataclasses.replace(FIELDS.config, wrong="s"))
+    report = V.cosim_vectors(FIELDS, inputs, build=fields_build, model_config=wrong,
+                             max_report=10_007)
+    even = np.flatnonzero((inputs["a"] & 1) == 0)
+    assert report.mismatches == len(even)
+    assert [m.inputs["c"] for m in report.first_mismatches] == inputs["c"][even].tolist()
+
+
 def test_ports_header():
     header = V.ports_header(make_sidecar(FIELDS))
     assert "#define INPUT_FIELDS(X) X(0, in_a, 10) X(1, in_b, 7) X(2, in_c, 40)\n" in header

@@ -1061,6 +1061,9 @@ def cosim_exhaustive(unit=None, *, n_codes=None, codes=None, backpressure=0.0, g
     lo = formats[first].min_code
     count = formats[first].max_code - lo + 1
     rows = len(grid)
+    if count * rows >= 1 << 63:
+        raise ValueError(f"the exhaustive grid of the {unit.kind} unit has {count} x {rows} "
+                         f"vectors, more than the 2**63 - 1 the harness counts")
     constants = _constants(unit)
     out_formats = unit.output_formats
 
