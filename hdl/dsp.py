@@ -33,7 +33,8 @@ from amaranth.lib.wiring import In, Out
 from fxshade.model.targets import MULTIPLIER_BUILDS, PLAIN_MAPPINGS, target as _target
 from fxshade.model.tiling import square_plan
 
-from .constmul import constant_multiply
+from .constmul import (constant_multiply, constant_multiply_latency,
+                       pipelined_constant_multiply)
 from .fixed import name_unused, narrow
 
 __all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency", "fabric_product",
@@ -539,6 +540,8 @@ def product_latency(spec, pipeline):
     mapping = pipeline.multiplier
     if spec.variable and spec.fabric:
         return fabric_latency(spec.b_width)
+    if not spec.variable and pipeline.split_adders:
+        return constant_multiply_latency(spec.constant)
     if not spec.variable or mapping == "generic" or mapping in PLAIN_MAPPINGS:
         return 0
     if spec.square:
@@ -565,6 +568,9 @@ def build_product(m, spec, a, b=None, *, mapping, enable, behavioural=False, spl
     assert len(a) == spec.a_width, (name, len(a), spec)
     if not spec.variable:
         assert b is None, name
+        if split_adders:
+            return (pipelined_constant_multiply(m, a, spec.constant, enable=enable, name=name),
+                    constant_multiply_latency(spec.constant))
         return constant_multiply(a, spec.constant), 0
     assert len(b) == spec.b_width, (name, len(b), spec)
     if spec.fabric:

@@ -27,7 +27,9 @@ def latency(config):
     between the two halves of the subtraction of ``t`` and one before the output rounding
     (and, with ``"ecp5"``, the column each DSP multiplier with an adder tree adds to split its
     last adder: :func:`~fxshade.hdl.dsp.multiplier_latency` with ``split_adders``; a square
-    takes :func:`~fxshade.hdl.dsp.square_latency`, one DSP block and fabric rows).
+    takes :func:`~fxshade.hdl.dsp.square_latency`, one DSP block and fabric rows; and with
+    ``split_adders`` a product by a constant takes a column per level of its adder tree,
+    :func:`~fxshade.hdl.constmul.constant_multiply_latency`).
     The multiplications are those of ``config.multiplications()``.
     """
     pipeline = config.pipeline

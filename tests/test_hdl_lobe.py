@@ -9,7 +9,7 @@ from amaranth.hdl import ClockDomain, Fragment, Module
 from amaranth.sim import Simulator
 from hypothesis import assume, given, strategies as st
 
-from fxshade.hdl.constmul import csd_digits
+from fxshade.hdl.constmul import constant_multiply_latency, csd_digits
 from fxshade.hdl.lobe import LobeUnit, latency
 from fxshade.hdl.units import Lobe
 from fxshade.sim.verify.stream import run_stream as drive
@@ -385,7 +385,10 @@ def test_split_adders_adds_two_columns(name):
     config = small_config(**SPREAD[name])
     plain = config.replace(pipeline=Pipeline(**{**config.pipeline.to_dict(),
                                                 "split_adders": False}))
-    assert latency(config) == latency(plain) + 2
+    # Two columns, and with a constant product (1/B) a column per level of its adder tree.
+    constants = sum(constant_multiply_latency(mul.constant) for mul in config.multiplications()
+                    if not mul.variable)
+    assert latency(config) == latency(plain) + 2 + constants
     samples = corner_inputs(config)
     record = run_stream(config, samples, rng=np.random.default_rng(7))
     check_stream(config, samples, record)
@@ -509,7 +512,8 @@ def test_registered_stall_with_ecp5_multipliers(name, gaps, backpressure):
 def test_registered_stall_catches_the_broken_skid_buffers(monkeypatch):
     """The checks fail for a registered enable without the buffer, and for a buffer that is
     never loaded: the contract is the buffer's doing, and these tests see it."""
-    import fxshade.hdl.lobe as lobe_module
+    # The lobe's stream shell is hdl/pipe.py's, which calls the buffer.
+    import fxshade.hdl.pipe as pipe_module
     from amaranth.hdl import Mux, Signal
 
     def no_buffer(m, en, *, valid, payload, in_ready, out_valid, out_ready, out_payload):
@@ -527,7 +531,7 @@ def test_registered_stall_catches_the_broken_skid_buffers(monkeypatch):
     unit = Lobe(small_config(**registered({})))
     inputs = unit.random_inputs(120, seed=2)
     for broken in (no_buffer, stale_buffer):
-        monkeypatch.setattr(lobe_module, "skid_output", broken)
+        monkeypatch.setattr(pipe_module, "skid_output", broken)
         with pytest.raises(AssertionError):
             check_registered_stall(unit, inputs, 0.3, 0.5, seed=1)
     monkeypatch.undo()
