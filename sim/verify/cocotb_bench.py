@@ -1,9 +1,12 @@
 """The cocotb protocol bench of the emitted Verilog, run by cocotb's Python runner in Verilator.
 
-:func:`run_bench` exports the Verilog of a configuration, builds it for cocotb (cached like
-the co-simulation builds), and runs the tests of :mod:`fxshade.sim.verify.cocotb_tests`: full
-rate, random backpressure with input gaps, and resets in mid-stream, all checked against the
-model. Vendor primitives are compiled with their models
+:func:`run_bench` exports the Verilog of a unit (any :class:`~fxshade.hdl.unit.Unit`), builds
+it for cocotb (cached like the co-simulation builds), and runs the tests of
+:mod:`fxshade.sim.verify.cocotb_tests`: full rate, random backpressure with input gaps, and
+resets in mid-stream. Every input field is driven from the unit's own corner and random
+vectors (:func:`bench_vectors`); every output field is checked against the model, whose
+outputs are computed here, before the simulation, and passed to the simulator in a vectors
+file (:func:`save_vectors`). Vendor primitives are compiled with their models
 (:func:`fxshade.sim.verify.cosim.simulation_models`). cocotb's runner returns normally when a
 test fails (and, under pytest, exits): the outcome is read from its results XML.
 """
@@ -19,12 +22,14 @@ import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 
 from fxshade.sim.tools.cache import cache_root
 from fxshade.sim.tools.verilator import verilator_environ, verilator_version
 from fxshade.sim.verify.cosim import check_simulatable, simulation_models
 
-__all__ = ["BenchResult", "run_bench", "TEST_MODULE"]
+__all__ = ["BenchResult", "bench_vectors", "save_vectors", "load_vectors", "run_bench",
+           "TEST_MODULE"]
 
 
 #: The cocotb test module that runs inside the simulator.
@@ -39,6 +44,10 @@ BUILD_ARGS = ("-Wno-fatal", "--x-assign", "unique", "--x-initial", "unique")
 #: passed as a bare file name. GCC and Clang take it after ``-include``.
 BUILD_MAKE_VARIABLES = ("OPT_FAST=-O0", "OPT_SLOW=-O0", "OPT_GLOBAL=-O0",
                         "CFG_CXXFLAGS_PCH_I=-include")
+
+
+#: The C++ flags of the cocotb build (from the environment, where cocotb's runner takes them).
+BUILD_CXXFLAGS = "--std=c++20"
 
 
 @dataclass
@@ -114,6 +123,51 @@ def _cocotb_version():
     return cocotb.__version__
 
 
+def bench_vectors(unit, count, seed):
+    """The bench's input vectors for ``unit``: its corner vectors, then ``count`` of its random
+    ones (:meth:`~fxshade.hdl.unit.Unit.random_inputs`, most where the output is not zero).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``{field: int64 codes}`` for every input field, in the unit's port order.
+    """
+    from fxshade.hdl.export import as_unit
+    unit = as_unit(unit)
+    corner, rand = unit.corner_inputs(), unit.random_inputs(count, seed)
+    return {field: np.concatenate([np.asarray(corner[field], dtype=np.int64).reshape(-1),
+                                   np.asarray(rand[field], dtype=np.int64).reshape(-1)])
+            for field in unit.input_formats}
+
+
+def save_vectors(path, inputs, expected):
+    """Write the bench's vectors to ``path`` (``.npz``): ``in_<field>`` for the input codes,
+    ``out_<field>`` for the expected output codes, int64 each."""
+    arrays = {f"in_{field}": np.asarray(codes, dtype=np.int64) for field, codes in inputs.items()}
+    arrays.update({f"out_{field}": np.asarray(codes, dtype=np.int64)
+                   for field, codes in expected.items()})
+    with open(path, "wb") as file:
+        np.savez(file, **arrays)
+
+
+def load_vectors(path):
+    """``(inputs, expected)`` as :func:`save_vectors` wrote them, ``{field: codes}`` each."""
+    inputs, expected = {}, {}
+    with np.load(path) as data:
+        for key in data.files:
+            side, _, field = key.partition("_")
+            if side not in ("in", "out") or not field:
+                raise ValueError(f"the vectors file {path} holds {key!r}, not in_<field> or "
+                                 f"out_<field>")
+            (inputs if side == "in" else expected)[field] = data[key]
+    return inputs, expected
+
+
+def _fields(formats):
+    names = list(formats)
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
+
+
 def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, testcase=None,
               model_config=None, cache_dir=None, keep=None):
     """Run the cocotb protocol bench on the Verilog emitted for ``unit``.
@@ -121,10 +175,11 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
     Parameters
     ----------
     unit : Unit or DatapathConfig, optional
-        Any unit with the inputs cos (and n) and the output y; a configuration stands for its
-        lobe; default: the default lobe.
+        Any unit (its ports, formats and latency are read from its sidecar); a configuration
+        stands for its lobe; default: the default lobe.
     vectors : int
-        Random vectors per test, in addition to the corner vectors; at least 1.
+        Random vectors per test, in addition to the unit's corner vectors (all of them, the
+        same in every test); at least 1.
     seed : int
         Seed of the vectors, the stall pattern and the reset points.
     backpressure, gaps : float
@@ -133,18 +188,27 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
     testcase : str, optional
         Run only this test of :data:`TEST_MODULE`.
     model_config : Unit or DatapathConfig, optional
-        The model the outputs are compared with; default ``unit``.
-        Another one (with the same input formats) shows that the bench detects mismatches.
+        The model the outputs are compared with: its :meth:`~fxshade.hdl.unit.Unit.evaluate`
+        gives the expected outputs, here, before the simulation; default ``unit``. Another
+        one (with the same input and output formats) shows that the bench detects
+        mismatches.
     cache_dir : path-like, optional
         See :func:`fxshade.sim.tools.cache.cache_root`.
     keep : path-like, optional
-        A folder to keep the results XML and the log in; default a temporary one.
+        A folder to keep the results XML, the log, the sidecar and the vectors file in;
+        default a temporary one.
 
     Returns
     -------
     BenchResult
+
+    Raises
+    ------
+    ValueError
+        If ``vectors``, ``backpressure`` or ``gaps`` is out of range, ``model_config`` has
+        other port formats than ``unit``, or the unit's multipliers are vendor primitives
+        without a simulation model (:func:`fxshade.sim.verify.cosim.check_simulatable`).
     """
-    from cocotb_tools.runner import get_runner
     from fxshade.hdl.export import as_unit, verilog
 
     unit = as_unit(unit)
@@ -156,9 +220,14 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
             raise ValueError(f"{name} must be a probability in [0, 1), not {value!r}")
     model_unit = unit if model_config is None else as_unit(model_config)
     if model_unit.input_formats != unit.input_formats:
-        raise ValueError("model_config must have the cos and n formats and the n_const of "
-                         "the unit, so that the same inputs apply to both")
+        raise ValueError(f"model_config must have the {_fields(unit.input_formats)} formats "
+                         f"of the unit, so that the same inputs apply to both")
+    if model_unit.output_formats != unit.output_formats:
+        raise ValueError(f"model_config must have the output {_fields(unit.output_formats)} "
+                         f"formats of the unit, so that its outputs compare with the unit's")
     start = time.perf_counter()
+    inputs = bench_vectors(unit, vectors, seed)
+    expected = model_unit.evaluate(inputs)
     text, sidecar = verilog(unit)
     top = sidecar["top"]
     models = simulation_models(text)
@@ -176,13 +245,14 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
     env = verilator_environ()
     # cocotb's Verilator build takes CXXFLAGS from the environment; the wheel's wrapper sets
     # these, and cocotb's VPI code needs no more.
-    env["CXXFLAGS"] = "--std=c++20"
+    env["CXXFLAGS"] = BUILD_CXXFLAGS
     # cocotb runs make itself; variables in MAKEFLAGS act as make's command-line variables.
     # The bench's speed is set by Python, not by the model: compiling without optimization
     # saves most of the build time.
     env["MAKEFLAGS"] = " ".join(BUILD_MAKE_VARIABLES)
     result = BenchResult(build_cached=(build_dir / top).is_file())
     with _environ(env):
+        from cocotb_tools.runner import get_runner
         runner = get_runner("verilator")
         if not result.build_cached:
             tmp = Path(tempfile.mkdtemp(prefix=f"{key}.", suffix=".tmp", dir=root))
@@ -209,10 +279,10 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
             sidecar_path = test_dir / "sidecar.json"
             sidecar_path.write_text(json.dumps(sidecar, indent=2, sort_keys=True))
             results_xml = (test_dir / "results.xml").resolve()
-            model_path = test_dir / "model_unit.json"
-            model_path.write_text(json.dumps(model_unit.to_dict(), sort_keys=True))
+            vectors_path = test_dir / "vectors.npz"
+            save_vectors(vectors_path, inputs, expected)
             extra_env = {"FXSHADE_COCOTB_SIDECAR": str(sidecar_path),
-                         "FXSHADE_COCOTB_MODEL_CONFIG": str(model_path),
+                         "FXSHADE_COCOTB_VECTORS_FILE": str(vectors_path),
                          "FXSHADE_COCOTB_VECTORS": str(vectors),
                          "FXSHADE_COCOTB_SEED": str(seed),
                          "FXSHADE_COCOTB_BACKPRESSURE": repr(float(backpressure)),
