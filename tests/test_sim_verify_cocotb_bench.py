@@ -157,6 +157,26 @@ def test_bench_one_testcase():
     assert result.build_cached
 
 
+@pytest.mark.slow
+def test_builds_share_the_runtime_objects(tmp_path):
+    """Slow (two builds from an empty cache, about 90 s): the first build compiles Verilator's
+    runtime and keeps it; the second, of another design, compiles only the design and runs."""
+    from fxshade.hdl.units import design_unit
+    from fxshade.sim.verify.cocotb_bench import RUNTIME_OBJECTS
+    config = DatapathConfig.from_widths(cos_frac=6, n_bits=3, internal_frac=8, out_frac=6)
+    first = run_bench(config, vectors=50, cache_dir=tmp_path)
+    assert first.ok and not first.build_cached, first.summary()
+    (runtime,) = (tmp_path / "cocotb").glob("runtime-*")
+    assert sorted(path.name for path in runtime.iterdir()) == sorted(RUNTIME_OBJECTS)
+    second = run_bench(design_unit("schlick", config), vectors=50, cache_dir=tmp_path)
+    assert second.ok and not second.build_cached, second.summary()
+    logs = {path.parent.name: path.read_text() for path in
+            (tmp_path / "cocotb").glob("*/build.log")}
+    assert len(logs) == 2
+    compiled = [sum(f"-o {name} " in log for name in RUNTIME_OBJECTS) for log in logs.values()]
+    assert sorted(compiled) == [0, len(RUNTIME_OBJECTS)], compiled
+
+
 def test_parse_results_refuses_missing_or_empty(tmp_path):
     with pytest.raises(RuntimeError, match="no results file"):
         parse_results(tmp_path / "none.xml")

@@ -9,6 +9,11 @@ outputs are computed here, before the simulation, and passed to the simulator in
 file (:func:`save_vectors`). Vendor primitives are compiled with their models
 (:func:`fxshade.sim.verify.cosim.simulation_models`). cocotb's runner returns normally when a
 test fails (and, under pytest, exits): the outcome is read from its results XML.
+
+Builds are cached in :func:`~fxshade.sim.tools.cache.cache_root` ``/cocotb``, keyed by a hash
+of the Verilog, the sidecar, the models and the toolchain. Verilator's runtime objects
+(:data:`RUNTIME_OBJECTS`), the same for every design, are compiled by the first build of a
+toolchain and kept there too: a later build compiles only the design.
 """
 
 import contextlib
@@ -16,6 +21,7 @@ import hashlib
 import json
 import os
 import shutil
+import sys
 import tempfile
 import time
 import xml.etree.ElementTree as ElementTree
@@ -24,8 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fxshade.sim.tools.cache import cache_root
-from fxshade.sim.tools.verilator import verilator_environ, verilator_version
+from fxshade.sim.tools.cache import cache_root, publish
+from fxshade.sim.tools.verilator import (compiler_version, verilator_environ, verilator_root,
+                                         verilator_version)
 from fxshade.sim.verify.cosim import check_simulatable, simulation_models
 
 __all__ = ["BenchResult", "bench_vectors", "save_vectors", "load_vectors", "run_bench",
@@ -45,6 +52,11 @@ BUILD_ARGS = ("-Wno-fatal", "--x-assign", "unique", "--x-initial", "unique")
 BUILD_MAKE_VARIABLES = ("OPT_FAST=-O0", "OPT_SLOW=-O0", "OPT_GLOBAL=-O0",
                         "CFG_CXXFLAGS_PCH_I=-include")
 
+
+#: Verilator's runtime objects in a cocotb build: the same for every design, so compiled once
+#: per toolchain and kept in the cache. (cocotb's ``verilator.o``, its ``main``, includes the
+#: design's header: it is compiled with every design.)
+RUNTIME_OBJECTS = ("verilated.o", "verilated_dpi.o", "verilated_vpi.o", "verilated_threads.o")
 
 #: The C++ flags of the cocotb build (from the environment, where cocotb's runner takes them).
 BUILD_CXXFLAGS = "--std=c++20"
@@ -121,6 +133,69 @@ def _environ(env):
 def _cocotb_version():
     import cocotb
     return cocotb.__version__
+
+
+def _runtime_dir(root):
+    """The cache folder of the runtime objects for this toolchain (it may not exist yet)."""
+    toolchain = {"verilator": verilator_version(), "root": str(verilator_root()),
+                 "cxx": compiler_version(), "cocotb": _cocotb_version(),
+                 "make": BUILD_MAKE_VARIABLES, "cxxflags": BUILD_CXXFLAGS,
+                 "objects": RUNTIME_OBJECTS}
+    key = hashlib.sha256(json.dumps(toolchain, sort_keys=True).encode()).hexdigest()[:16]
+    return root / f"runtime-{key}"
+
+
+# Copies the files argv[3:] from the folder argv[1] into the folder argv[2] (new times).
+_COPY = ("import os, shutil, sys\n"
+         "for name in sys.argv[3:]:\n"
+         "    shutil.copyfile(os.path.join(sys.argv[1], name), os.path.join(sys.argv[2], name))\n")
+
+
+def _runner(runtime):
+    """cocotb's Verilator runner; with ``runtime`` (a folder holding :data:`RUNTIME_OBJECTS`)
+    its build copies them in between Verilator and make, so that make compiles only the
+    design. They are copied after Verilator wrote the makefile, which they depend on, so make
+    finds them up to date. Should cocotb's build commands ever take another shape, nothing is
+    copied and make compiles everything."""
+    from cocotb_tools.runner import Verilator
+
+    class CachedRuntimeVerilator(Verilator):
+        def _build_command(self):
+            commands = super()._build_command()
+            if runtime is not None and len(commands) == 2 and commands[1][:1] == ["make"]:
+                commands.insert(1, [sys.executable, "-c", _COPY, str(runtime),
+                                    str(self.build_dir), *RUNTIME_OBJECTS])
+            return commands
+
+    return CachedRuntimeVerilator()
+
+
+def _design_independent(build, name):
+    """Whether the object ``name`` of the build folder ``build`` was compiled from files
+    outside it only, as its make dependency file (``.d``) lists them."""
+    try:
+        text = (build / name).with_suffix(".d").read_text(encoding="utf-8")
+    except OSError:
+        return False
+    depends = text.replace("\\\n", " ").partition(":")[2].split()
+    return bool(depends) and all(os.path.isabs(path)
+                                 and not Path(path).resolve().is_relative_to(build.resolve())
+                                 for path in depends)
+
+
+def _keep_runtime(build, runtime):
+    """Put the runtime objects of the finished build ``build`` into the cache ``runtime``, if
+    none of them depends on the design."""
+    if runtime.is_dir() or not all((build / name).is_file() and _design_independent(build, name)
+                                   for name in RUNTIME_OBJECTS):
+        return
+    tmp = Path(tempfile.mkdtemp(prefix="runtime.", suffix=".tmp", dir=runtime.parent))
+    try:
+        for name in RUNTIME_OBJECTS:
+            shutil.copyfile(build / name, tmp / name)
+        publish(tmp, runtime)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def bench_vectors(unit, count, seed):
@@ -251,9 +326,9 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
     # saves most of the build time.
     env["MAKEFLAGS"] = " ".join(BUILD_MAKE_VARIABLES)
     result = BenchResult(build_cached=(build_dir / top).is_file())
+    runtime = _runtime_dir(root)
     with _environ(env):
-        from cocotb_tools.runner import get_runner
-        runner = get_runner("verilator")
+        runner = _runner(runtime if runtime.is_dir() else None)
         if not result.build_cached:
             tmp = Path(tempfile.mkdtemp(prefix=f"{key}.", suffix=".tmp", dir=root))
             try:
@@ -264,6 +339,7 @@ def run_bench(unit=None, *, vectors=2000, seed=0, backpressure=0.3, gaps=0.2, te
                     sources.append(tmp / path.name)
                 runner.build(sources=sources, hdl_toplevel=top, build_dir=tmp,
                              build_args=list(BUILD_ARGS), log_file=tmp / "build.log")
+                _keep_runtime(tmp, runtime)
                 try:
                     os.rename(tmp, build_dir)
                 except OSError:
