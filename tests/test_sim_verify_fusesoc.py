@@ -10,6 +10,7 @@ import sys
 import pytest
 
 from fxshade.hdl.export import verilog
+from fxshade.hdl.lighting_units import Light, Rsqrt
 from fxshade.model import DatapathConfig
 from fxshade.sim.tools.benchrun import icarus_available
 from fxshade.sim.tools.verilator import verilator_environ
@@ -35,10 +36,22 @@ def ip(unit, tmp_path):
     folder = tmp_path / "ip"
     folder.mkdir()
     (folder / "lobe.v").write_text(text)
-    for name, content in kit_files(CONFIG, sidecar, "lobe.v", fusesoc=True, count=200,
-                                   seed=4).items():
+    for name, content in kit_files(CONFIG, sidecar, "lobe.v", verilog_text=text, fusesoc=True,
+                                   count=200, seed=4).items():
         (folder / name).write_text(content)
     return folder
+
+
+def kit_folder(folder, unit, name, count):
+    """``folder`` with the unit's Verilog as ``name.v`` and its kit with a core."""
+    text, sidecar = verilog(unit, name=name)
+    folder.mkdir()
+    (folder / f"{name}.v").write_text(text)
+    files = kit_files(unit, sidecar, f"{name}.v", verilog_text=text, fusesoc=True,
+                      count=count, seed=6)
+    for filename, content in files.items():
+        (folder / filename).write_text(content)
+    return folder, files
 
 
 def fusesoc(folder, *arguments, env=None):
@@ -67,6 +80,25 @@ def test_text(unit):
     assert 'name: "acme:ip:lobe:' in rtl_only and "  sim:" not in rtl_only
 
 
+def test_text_with_models(unit):
+    """The models fileset goes to lint and sim, not to the default target (synthesis flows
+    take the primitives from their vendor library); Verilator waives the open pins."""
+    _, sidecar = unit
+    text = core_file(sidecar, "lobe.v", ["lobe_tb.v", "lobe_y.hex"],
+                     model_files=["MULT18X18D.v"], version="1.0")
+    assert '  models:\n    files:\n      - "MULT18X18D.v"\n    file_type: verilogSource' in text
+    targets = text.split("targets:")[1]
+    assert "  default:\n    filesets: [rtl]\n" in targets
+    assert "filesets: [rtl, models]\n" in targets
+    assert "filesets: [rtl, models, tb, vectors]\n" in targets
+    assert "verilator_options: [-Wall, -Wno-PINMISSING]" in targets
+    assert '"-std=c++20", "-Wno-PINMISSING"]' in targets
+    rtl_only = core_file(sidecar, "lobe.v", model_files=["MULT18X18D.v"], version="1.0")
+    assert "filesets: [rtl, models]" in rtl_only and "  sim:" not in rtl_only
+    plain = core_file(sidecar, "lobe.v", ["lobe_tb.v", "lobe_y.hex"], version="1.0")
+    assert "models" not in plain and "PINMISSING" not in plain
+
+
 @pytest.mark.parametrize("arguments, message", [
     (dict(verilog_name="/abs/lobe.v"), "verilog_name must hold file names relative"),
     (dict(verilog_name="lobe.txt"), "verilog_name must name a Verilog file"),
@@ -74,6 +106,8 @@ def test_text(unit):
     (dict(testbench_files=["other.v", "x.hex"]), "must hold the bench lobe_tb.v"),
     (dict(vendor="a:b"), "vendor must match"),
     (dict(version="one"), "version must match"),
+    (dict(model_files=["/m/MULT18X18D.v"]), "model_files must hold file names relative"),
+    (dict(model_files=["MULT18X18D.txt"]), "model_files must name Verilog files"),
 ])
 def test_errors_name_the_argument(unit, arguments, message):
     _, sidecar = unit
@@ -119,3 +153,49 @@ def test_fusesoc_sim_target_in_verilator(ip):
                      env=verilator_environ())
     assert result.returncode == 0, result.stdout + result.stderr
     assert "PASS: 200 vectors" in result.stdout.splitlines()
+
+
+def test_core_of_the_lighting_unit_lists_every_golden_file(tmp_path):
+    """The lighting unit's core: 25 input and 3 output golden files, each copied to the work
+    folder; FuseSoC parses it and, with Icarus, its sim target passes."""
+    unit = Light()
+    folder, files = kit_folder(tmp_path / "light", unit, "light", 120)
+    core = files["light.core"]
+    fields = [*unit.input_formats, *unit.output_formats]
+    for field in fields:
+        assert f'- "light_{field}.hex": {{copyto: "light_{field}.hex"}}' in core
+    assert core.count("copyto") == len(fields) == 28
+    assert "models" not in core and "toplevel: light_tb" in core
+    if importlib.util.find_spec("fusesoc") is None:
+        return
+    vlnv = f"fxshade:fxshade:light:{default_version()}"
+    shown = fusesoc(folder, "core", "show", vlnv)
+    assert shown.returncode == 0, shown.stdout + shown.stderr
+    if icarus_available():
+        result = fusesoc(folder, "run", "--target", "sim", vlnv)
+        assert result.returncode == 0, result.stdout + result.stderr
+        assert "PASS: 120 vectors" in result.stdout.splitlines()
+
+
+@needs_fusesoc
+@pytest.mark.skipif(not icarus_available(), reason="Icarus Verilog is not installed")
+def test_fusesoc_simulates_a_unit_with_dsp_primitives_in_icarus(tmp_path):
+    """The rsqrt stage built with MULT18X18D: the core brings the model to the simulator."""
+    folder, files = kit_folder(tmp_path / "rsqrt", Rsqrt(multiplier="ecp5"), "rsqrt", 150)
+    assert "MULT18X18D.v" in files and '- "MULT18X18D.v"' in files["rsqrt.core"]
+    result = fusesoc(folder, "run", "--target", "sim", f"fxshade:fxshade:rsqrt:{default_version()}")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "PASS: 150 vectors" in result.stdout.splitlines()
+
+
+@pytest.mark.slow
+@needs_fusesoc
+@pytest.mark.skipif(shutil.which("make") is None or shutil.which("c++") is None,
+                    reason="Verilator builds need make and a C++ compiler")
+def test_fusesoc_simulates_a_unit_with_dsp_primitives_in_verilator(tmp_path):
+    """Slow (about a minute): the same in Verilator, whose open-pin warnings the core waives."""
+    folder, _ = kit_folder(tmp_path / "rsqrt", Rsqrt(multiplier="ecp5"), "rsqrt", 150)
+    result = fusesoc(folder, "run", "--target", "sim", "--tool", "verilator",
+                     f"fxshade:fxshade:rsqrt:{default_version()}", env=verilator_environ())
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "PASS: 150 vectors" in result.stdout.splitlines()

@@ -13,10 +13,13 @@ import numpy as np
 import pytest
 
 from fxshade.hdl.export import verilog
-from fxshade.model import DatapathConfig
+from fxshade.hdl.lighting_units import Combine, Dot, Light, Rsqrt
+from fxshade.model import DatapathConfig, Pipeline
+from fxshade.model.lighting import LightingConfig
 from fxshade.sim.cli import main
 from fxshade.sim.tools.benchrun import icarus_available, parse_result, run_testbench
-from fxshade.sim.verify.kit import kit_files, unit_vectors
+from fxshade.sim.verify.cosim import MODELS_DIR
+from fxshade.sim.verify.kit import kit_files, model_files, unit_vectors
 from fxshade.sim.verify.testbench import data_ports
 from fxshade.sim.verify.testbench import testbench as make_bench
 
@@ -36,12 +39,21 @@ def unit():
     return text, sidecar, inputs, expected
 
 
-def write(folder, verilog_text, files):
+def write(folder, verilog_text, files, name="lobe.v"):
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "lobe.v").write_text(verilog_text)
-    for name, text in files.items():
-        (folder / name).write_text(text)
+    (folder / name).write_text(verilog_text)
+    for filename, text in files.items():
+        (folder / filename).write_text(text)
     return folder
+
+
+def stage_unit(kind):
+    return {"rsqrt": Rsqrt, "dot": Dot, "combine": Combine}[kind]()
+
+
+def twos_complement(word, bits):
+    value = int(word, 16)
+    return value - (1 << bits) if value >> (bits - 1) else value
 
 
 def bits(width):
@@ -242,14 +254,122 @@ def test_icarus_other_configurations(tmp_path, changes):
         widths["pipeline"] = Pipeline(registers="every", mul_input_regs=1, mul_output_regs=1)
     config = DatapathConfig.from_widths(**widths, **changes)
     text, sidecar = verilog(config, name="lobe")
-    files = kit_files(config, sidecar, "lobe.v", count=200, seed=2)
+    files = kit_files(config, sidecar, "lobe.v", verilog_text=text, count=200, seed=2)
     assert ("lobe_n.hex" in files) == (config.n_const is None)
     for pressure in (0.0, 0.6):
-        files = kit_files(config, sidecar, "lobe.v", count=200, seed=2, backpressure=pressure,
-                          gaps=pressure)
+        files = kit_files(config, sidecar, "lobe.v", verilog_text=text, count=200, seed=2,
+                          backpressure=pressure, gaps=pressure)
         folder = write(tmp_path / str(pressure), text, files)
         result = run_testbench(folder, "lobe_tb", ["lobe.v", "lobe_tb.v"], simulator="icarus")
         assert result.passed, result.output
+
+
+# --- the lighting unit and its stages ------------------------------------------------------
+
+def test_kit_of_the_lighting_unit(tmp_path):
+    """Every one of the 25 input fields and 3 output fields has its own golden file, one word
+    of the port's width a line, signed fields in two's complement; no model is bundled. Where
+    Icarus is installed, the bench runs."""
+    unit = Light()
+    text, sidecar = verilog(unit, name="light")
+    files = kit_files(unit, sidecar, "light.v", verilog_text=text, count=60, seed=2)
+    fields = [*unit.input_formats, *unit.output_formats]
+    assert len(fields) == 28
+    assert list(files) == ["light_tb.v"] + [f"light_{field}.hex" for field in fields]
+    inputs, expected = unit_vectors(unit, 60, 2)
+    for field, fmt in {**unit.input_formats, **unit.output_formats}.items():
+        words = files[f"light_{field}.hex"].split()
+        assert len(words) == 60 and {len(word) for word in words} == {-(-fmt.word_bits // 4)}
+        codes = {**inputs, **expected}[field]
+        decoded = [twos_complement(word, fmt.word_bits) if fmt.signed else int(word, 16)
+                   for word in words]
+        assert decoded == codes.tolist(), field
+    assert any((inputs[field] < 0).any() for field, fmt in unit.input_formats.items()
+               if fmt.signed)
+    bench = files["light_tb.v"]
+    for field in fields:
+        assert f"tb_{'in' if field in unit.input_formats else 'expect'}_{field} [0:59]" in bench
+    assert "MULT18X18D" not in bench
+    if not icarus_available():
+        return
+    # In Icarus: the bench passes, and counts a wrong code in one colour channel.
+    files = kit_files(unit, sidecar, "light.v", verilog_text=text, count=150, seed=3)
+    folder = write(tmp_path, text, files, "light.v")
+    result = run_testbench(folder, "light_tb", ["light.v", "light_tb.v"], simulator="icarus")
+    assert result.passed and result.vectors == 150, result.output
+    path = folder / "light_g.hex"
+    words = path.read_text().split()
+    words[40] = f"{int(words[40], 16) ^ 0x10:02x}"
+    path.write_text("".join(f"{word}\n" for word in words))
+    again = run_testbench(folder, "light_tb", [], simulator="icarus",
+                          executable=result.executable)
+    assert (again.passed, again.mismatched) == (False, 1), again.output
+    assert re.search(r"^mismatch: vector 40 \(nx=[0-9a-f]+ ", again.output, re.M)
+
+
+@pytest.mark.parametrize("kind", ["rsqrt", "dot", "combine"])
+def test_kits_of_the_stages(kind, tmp_path):
+    """Each stage's kit, and in Icarus its bench passes; the signed outputs (rsqrt's e, the
+    dot product nv) are written in two's complement of their port width."""
+    unit = stage_unit(kind)
+    text, sidecar = verilog(unit, name=kind)
+    files = kit_files(unit, sidecar, f"{kind}.v", verilog_text=text, count=120, seed=4)
+    assert sorted(files) == sorted([f"{kind}_tb.v"] + [
+        f"{kind}_{field}.hex" for field in [*unit.input_formats, *unit.output_formats]])
+    _, expected = unit_vectors(unit, 120, 4)
+    for field, fmt in unit.output_formats.items():
+        if fmt.signed:
+            words = files[f"{kind}_{field}.hex"].split()
+            assert (expected[field] < 0).any()
+            assert [twos_complement(word, fmt.word_bits) for word in words] == \
+                expected[field].tolist()
+    if icarus_available():
+        folder = write(tmp_path, text, files, f"{kind}.v")
+        result = run_testbench(folder, f"{kind}_tb", [f"{kind}.v", f"{kind}_tb.v"],
+                               simulator="icarus")
+        assert result.passed and result.vectors == 120, result.output
+
+
+def test_kit_bundles_the_dsp_model():
+    """A unit built with MULT18X18D primitives gets their behavioural model in its kit, the
+    bench names it; a generic unit gets none."""
+    unit = Rsqrt(multiplier="ecp5")
+    text, sidecar = verilog(unit, name="rsqrt")
+    files = kit_files(unit, sidecar, "rsqrt.v", verilog_text=text, count=20)
+    model = (MODELS_DIR / "MULT18X18D.v").read_text()
+    assert model_files(text) == {"MULT18X18D.v": model}
+    assert list(files) == ["rsqrt_tb.v", "rsqrt_x.hex", "rsqrt_y.hex", "rsqrt_e.hex",
+                           "MULT18X18D.v"]
+    assert files["MULT18X18D.v"] == model
+    assert "Verilog and MULT18X18D.v, behavioural models" in files["rsqrt_tb.v"]
+    assert model_files(verilog(Rsqrt(), name="rsqrt")[0]) == {}
+    # Without the Verilog, the kit exports it again to find the primitives.
+    assert kit_files(unit, sidecar, "rsqrt.v", count=20) == files
+    assert list(kit_files(unit, sidecar, "rsqrt.v", verilog_text=text, testbench=False,
+                          fusesoc=True)) == ["MULT18X18D.v", "rsqrt.core"]
+
+
+@needs_icarus
+def test_icarus_runs_the_kit_of_a_unit_with_dsp_primitives(tmp_path):
+    """The dot stage with MULT18X18D products (signed output nv) simulates with the bundled
+    model."""
+    unit = Dot(LightingConfig(pipeline=Pipeline(multiplier="ecp5")))
+    text, sidecar = verilog(unit, name="dot")
+    files = kit_files(unit, sidecar, "dot.v", verilog_text=text, count=150, seed=5)
+    assert "MULT18X18D.v" in files
+    folder = write(tmp_path, text, files, "dot.v")
+    result = run_testbench(folder, "dot_tb", ["dot.v", "dot_tb.v", "MULT18X18D.v"],
+                           simulator="icarus")
+    assert result.passed and result.vectors == 150, result.output
+
+
+def test_kit_refuses_a_verilog_name_of_its_own():
+    unit = Rsqrt(multiplier="ecp5")
+    text, sidecar = verilog(unit, name="rsqrt")
+    with pytest.raises(ValueError, match="verilog_name 'MULT18X18D.v' is the name of a file"):
+        kit_files(unit, sidecar, "MULT18X18D.v", verilog_text=text, count=5)
+    with pytest.raises(ValueError, match="models must be a sequence of Verilog file names"):
+        make_bench(sidecar, {"x": [1 << 26]}, {"y": [0], "e": [0]}, models="MULT18X18D.v")
 
 
 # --- the CLI -------------------------------------------------------------------------------
@@ -271,6 +391,18 @@ def test_cli_writes_the_kit(tmp_path, monkeypatch, capsys):
     assert first == {name: (Path("ip") / name).read_text() for name in names}
     assert len(first["lobe_y.hex"].split()) == 40
     assert str(tmp_path) not in "".join(first.values())
+
+
+def test_cli_writes_the_dsp_model_with_the_kit(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["verilog", "--design", "rsqrt", "--multiplier", "ecp5", "-o", "ip/rsqrt.v",
+                 "--testbench", "--tb-count", "30", "--fusesoc"]) == 0
+    out = capsys.readouterr().out
+    assert "wrote ip/MULT18X18D.v: behavioural simulation models" in out
+    names = sorted(path.name for path in Path("ip").iterdir())
+    assert names == ["MULT18X18D.v", "rsqrt.core", "rsqrt.json", "rsqrt.v", "rsqrt_e.hex",
+                     "rsqrt_tb.v", "rsqrt_x.hex", "rsqrt_y.hex"]
+    assert '- "MULT18X18D.v"' in Path("ip/rsqrt.core").read_text()
 
 
 def test_cli_checks_the_count_before_writing(tmp_path, monkeypatch, capsys):

@@ -71,7 +71,8 @@ def run(args):
           f"{sidecar['latency_cycles']} cycles{bound}")
     if args.testbench or args.fusesoc:
         from fxshade.sim.verify.kit import write_kit
-        for line in write_kit(unit, sidecar, args.output, testbench=args.testbench,
-                              fusesoc=args.fusesoc, count=args.tb_count, seed=args.tb_seed):
+        for line in write_kit(unit, sidecar, args.output, verilog_text=verilog_text,
+                              testbench=args.testbench, fusesoc=args.fusesoc,
+                              count=args.tb_count, seed=args.tb_seed):
             print(line)
     return 0

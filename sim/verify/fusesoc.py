@@ -1,17 +1,24 @@
 """A FuseSoC core description (CAPI2 ``.core``) for an emitted unit and its test bench.
 
-The core names the unit ``vendor:library:<top>:version`` and has three filesets: ``rtl`` (the
-unit's Verilog), ``tb`` (the test bench's Verilog) and ``vectors`` (its golden files, of file
-type ``user`` with ``copyto``, so that FuseSoC copies them into the work folder where the
-simulator runs and the bench's relative ``$readmemh`` paths find them). Its targets:
+The core names the unit ``vendor:library:<top>:version`` and has up to four filesets: ``rtl``
+(the unit's Verilog), ``models`` (the behavioural models of the vendor primitives it
+instantiates, for a unit built with DSP primitives), ``tb`` (the test bench's Verilog) and
+``vectors`` (its golden files, of file type ``user`` with ``copyto``, so that FuseSoC copies
+them into the work folder where the simulator runs and the bench's relative ``$readmemh``
+paths find them). Its targets:
 
 ``default``
-    the RTL alone, for cores that depend on this one;
+    the RTL alone, for cores that depend on this one (a synthesis flow takes the primitives
+    from its vendor library, not from the models);
 ``lint``
-    ``verilator --lint-only -Wall`` on the RTL;
+    ``verilator --lint-only -Wall`` on the RTL and the models;
 ``sim``
-    the self-checking bench ``<top>_tb``, in Icarus (the default tool, ``-g2005``) or in
-    Verilator (``--tool verilator``: mode ``binary`` with ``--timing``).
+    the self-checking bench ``<top>_tb`` with the RTL and the models, in Icarus (the default
+    tool, ``-g2005``) or in Verilator (``--tool verilator``: mode ``binary`` with
+    ``--timing``).
+
+With models, Verilator also gets ``-Wno-PINMISSING`` (:data:`MODEL_WAIVERS`): the unit's
+instances connect only the pins of the primitives that they use.
 
 The text is deterministic: the same arguments give the same bytes.
 """
@@ -22,7 +29,11 @@ from importlib import metadata
 
 from fxshade.sim.tools.benchrun import ICARUS_FLAGS, VERILATOR_BENCH_FLAGS
 
-__all__ = ["default_version", "core_file"]
+__all__ = ["MODEL_WAIVERS", "default_version", "core_file"]
+
+#: Verilator options of the lint and sim targets of a unit with vendor primitives: Yosys writes
+#: their instances with the used pins only, which the models, as the primitives, declare all.
+MODEL_WAIVERS = ("-Wno-PINMISSING",)
 
 _VERILOG = (".v", ".sv", ".vh", ".svh")
 _NAME_PART = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-]*$")
@@ -46,8 +57,8 @@ def _files(names):
     return "\n".join(f"      - {_quoted(name)}" for name in names)
 
 
-def core_file(sidecar, verilog_name, testbench_files=None, *, vendor="fxshade",
-              library="fxshade", version=None):
+def core_file(sidecar, verilog_name, testbench_files=None, *, model_files=None,
+              vendor="fxshade", library="fxshade", version=None):
     """The text of a FuseSoC CAPI2 core file for the unit of ``sidecar``.
 
     Parameters
@@ -61,6 +72,10 @@ def core_file(sidecar, verilog_name, testbench_files=None, *, vendor="fxshade",
         result), relative to the folder of the core file: Verilog files (``.v``, ``.sv``) go
         to the ``tb`` fileset, the others to ``vectors``. Without them the core has no
         ``sim`` target.
+    model_files : iterable of str, optional
+        The behavioural models of the vendor primitives that the unit instantiates
+        (:func:`fxshade.sim.verify.kit.model_files`), Verilog files relative to the folder of
+        the core file: the ``models`` fileset of the lint and sim targets.
     vendor, library : str
         The first two fields of the core's VLNV name: letters, digits, ``_``, ``.``, ``-``.
     version : str, optional
@@ -76,9 +91,9 @@ def core_file(sidecar, verilog_name, testbench_files=None, *, vendor="fxshade",
     ------
     ValueError
         If the sidecar has no plain module name as ``"top"``, ``verilog_name`` is not a
-        relative Verilog file name, a test bench file name is absolute or leaves the folder,
-        no test bench file holds the module ``<top>_tb``, or ``vendor``, ``library`` or
-        ``version`` is not of the allowed form.
+        relative Verilog file name, a test bench or model file name is absolute or leaves the
+        folder, a model file is not a Verilog file, no test bench file holds the module
+        ``<top>_tb``, or ``vendor``, ``library`` or ``version`` is not of the allowed form.
     """
     top = sidecar.get("top") if isinstance(sidecar, dict) else None
     if not isinstance(top, str) or not top.isidentifier():
@@ -95,6 +110,12 @@ def core_file(sidecar, verilog_name, testbench_files=None, *, vendor="fxshade",
     names = list(testbench_files or ())
     for name in names:
         _check_relative(name, "testbench_files")
+    models = list(model_files or ())
+    for name in models:
+        _check_relative(name, "model_files")
+        if not name.endswith(_VERILOG):
+            raise ValueError(f"model_files must name Verilog files ({', '.join(_VERILOG)}), "
+                             f"not {name!r}")
     bench = [name for name in names if name.endswith(_VERILOG)]
     data = [name for name in names if not name.endswith(_VERILOG)]
     if names and not any(name.rsplit("/", 1)[-1].startswith(f"{top}_tb.") for name in bench):
@@ -113,6 +134,9 @@ def core_file(sidecar, verilog_name, testbench_files=None, *, vendor="fxshade",
         _files([verilog_name]),
         "    file_type: verilogSource",
     ]
+    if models:
+        lines += ["  # Behavioural models of the vendor primitives: for lint and simulation only.",
+                  "  models:", "    files:", _files(models), "    file_type: verilogSource"]
     if names:
         lines += ["  tb:", "    files:", _files(bench), "    file_type: verilogSource"]
         if data:
@@ -120,6 +144,7 @@ def core_file(sidecar, verilog_name, testbench_files=None, *, vendor="fxshade",
             lines += [f"      - {_quoted(name)}: {{copyto: {_quoted(name.rsplit('/', 1)[-1])}}}"
                       for name in data]
             lines += ["    file_type: user"]
+    waivers = list(MODEL_WAIVERS) if models else []
     lines += [
         "",
         "targets:",
@@ -128,18 +153,19 @@ def core_file(sidecar, verilog_name, testbench_files=None, *, vendor="fxshade",
         f"    toplevel: {top}",
         "  lint:",
         "    default_tool: verilator",
-        "    filesets: [rtl]",
+        f"    filesets: [{', '.join(['rtl'] + (['models'] if models else []))}]",
         f"    toplevel: {top}",
         "    tools:",
         "      verilator:",
         "        mode: lint-only",
-        "        verilator_options: [-Wall]",
+        f"        verilator_options: [{', '.join(['-Wall'] + waivers)}]",
     ]
     if names:
-        filesets = ", ".join(["rtl", "tb"] + (["vectors"] if data else []))
+        filesets = ", ".join(["rtl"] + (["models"] if models else []) + ["tb"]
+                             + (["vectors"] if data else []))
         # --main and --exe are what binary mode adds; the rest are the bench's own flags.
         verilator_options = [flag for flag in VERILATOR_BENCH_FLAGS
-                             if flag not in ("--main", "--exe")]
+                             if flag not in ("--main", "--exe")] + waivers
         lines += [
             "  sim:",
             "    default_tool: icarus",
