@@ -152,9 +152,13 @@ def test_tests_module_makes_its_vectors_without_a_file(tmp_path, monkeypatch):
 
 
 def test_bench_one_testcase():
+    """One test of the module; a second run takes the build from the cache (whichever test
+    built it first: the first run's own build when the cache was cold)."""
     result = run_bench(DatapathConfig(), vectors=200, testcase="reset_mid_stream")
     assert result.ok and result.tests == ["reset_mid_stream"]
-    assert result.build_cached
+    again = run_bench(DatapathConfig(), vectors=100, testcase="full_rate")
+    assert again.ok and again.tests == ["full_rate"]
+    assert again.build_cached
 
 
 @pytest.mark.slow
