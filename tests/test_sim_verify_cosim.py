@@ -709,3 +709,23 @@ def test_many_fields_benchmark(capsys):
         print(f"\nmany fields: build {'cached' if build.cached else 'compiled'} in "
               f"{build.seconds:.1f} s\n{report.summary()}")
     assert report.ok, report.summary()
+
+
+def test_random_vectors_drawn_block_by_block(monkeypatch):
+    """Above one block, cosim_random draws while it simulates: every vector checked, in
+    order, and a model that differs is caught in every block."""
+    from fxshade.hdl.lighting_units import Light
+    from fxshade.model.lighting import LightingConfig
+    from fxshade.sim.verify import cosim
+    monkeypatch.setattr(cosim, "CHUNK_VECTORS", 4096)
+    monkeypatch.setattr(cosim, "INPUT_BLOCK_CODES", 4096)
+    unit = Light()
+    block = cosim.random_block_vectors(unit)
+    assert block % cosim._block_vectors(len(unit.input_formats)) == 0
+    count = 2 * block + 123
+    report = cosim.cosim_random(unit, count, seed=4, backpressure=0.2, gaps=0.2)
+    assert report.ok and report.vectors == count, report.summary()
+    # A model with a coarser lobe output differs somewhere in the highlights.
+    other = Light(LightingConfig(lobe_out_frac=10))
+    report = cosim.cosim_random(unit, count, seed=4, model_config=other, max_report=3)
+    assert report.mismatches > 0 and len(report.first_mismatches) == 3

@@ -63,7 +63,8 @@ from fxshade.sim.tools.verilator import (VerilatorError, compiler_version, run_l
 __all__ = ["Build", "Mismatch", "CosimReport", "SIMULATION_MODELS", "HANDSHAKE_ROLES",
            "simulation_models", "ports_header", "build_key", "build",
            "check_simulatable", "build_unit", "build_config", "n_code_spread", "random_inputs",
-           "random_vectors", "cosim_exhaustive", "cosim_vectors", "cosim_random", "simulate",
+           "random_vectors", "cosim_exhaustive", "cosim_vectors", "cosim_random",
+           "random_block_vectors", "simulate",
            "check_vectors", "compare_chunk", "expected_outputs"]
 
 
@@ -488,10 +489,10 @@ def build_unit(unit=None, *, name=None, cache_dir=None):
         If the unit's multipliers are vendor primitives without a simulation model
         (:func:`check_simulatable`), or a port field is not 1 to 64 bits wide.
     """
-    from fxshade.hdl.export import verilog
+    from fxshade.sim.tools.cache import cached_verilog
     unit = as_unit(unit)
     check_simulatable(unit)
-    text, sidecar = verilog(unit, name=name)
+    text, sidecar = cached_verilog(unit, name=name, cache_dir=cache_dir)
     return build(text, sidecar, unit=unit, cache_dir=cache_dir)
 
 
@@ -1261,12 +1262,73 @@ def random_vectors(unit, count, seed=0, *, distribution="lit"):
     return inputs["cos"], inputs.get("n")
 
 
-def cosim_random(unit=None, count=1 << 20, *, seed=0, distribution="lit", **kwargs):
-    """:func:`cosim_vectors` for ``count`` random vectors (:func:`random_inputs` with
-    ``seed`` and ``distribution``); the stall pattern uses the same seed."""
+def cosim_random(unit=None, count=1 << 20, *, seed=0, distribution="lit", backpressure=0.0,
+                 gaps=0.0, build=None, model_config=None, cache_dir=None, max_report=10,
+                 progress=None):
+    """:func:`cosim_vectors` for ``count`` random vectors; the stall pattern uses the same seed.
+
+    Up to :func:`random_block_vectors` vectors are :func:`random_inputs` of ``seed``; more are
+    drawn block by block (block ``k`` with the seed ``seed + k``) while the simulation runs, so
+    that drawing, simulating and comparing overlap and memory stays bounded.
+    """
     unit = as_unit(unit)
-    inputs = random_inputs(unit, count, seed, distribution=distribution)
-    return cosim_vectors(unit, inputs, seed=seed, **kwargs)
+    if distribution not in DISTRIBUTIONS:
+        raise ValueError(f"distribution must be one of {', '.join(DISTRIBUTIONS)}, "
+                         f"not {distribution!r}")
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ValueError(f"count must be an int >= 1, not {count!r}")
+    block = random_block_vectors(unit)
+    if count <= block:
+        inputs = random_inputs(unit, count, seed, distribution=distribution)
+        return cosim_vectors(unit, inputs, seed=seed, backpressure=backpressure, gaps=gaps,
+                             build=build, model_config=model_config, cache_dir=cache_dir,
+                             max_report=max_report, progress=progress)
+    unit, build_, model_unit = _resolve(unit, build, model_config, cache_dir)
+    options = _options(build_, backpressure, gaps, seed)
+    fields, out_formats = list(unit.input_formats), unit.output_formats
+    constants = _constants(unit)
+    report = CosimReport(expected_vectors=count, build=build_)
+    sizes = [min(block, count - i) for i in range(0, count, block)]
+    drawn = queue.Queue()
+
+    def blocks():
+        # Drawn in the harness's writer thread, handed to the comparison in order.
+        for index, size in enumerate(sizes):
+            inputs = random_inputs(unit, size, seed + index, distribution=distribution)
+            inputs = _checked_inputs(unit, inputs, None)
+            drawn.put(inputs)
+            yield from _input_stream(inputs, fields, size)
+
+    command = [str(build_.executable), "file", str(count), str(_block_vectors(len(fields))),
+               "-", "-", *options]
+    start = time.perf_counter()
+    threads = _model_threads()
+    done = 0
+    with _Harness(command, build_.out_dtype, sizes, len(out_formats), blocks()) as harness:
+        for words in harness.chunks():
+            inputs = drawn.get()
+            chunk = {name: codes[:len(words)] for name, codes in inputs.items()}
+            expected = _model_outputs(model_unit, chunk, threads)
+
+            def inputs_at(i, chunk=chunk):
+                return {name: int(codes[i]) for name, codes in chunk.items()}
+
+            compare_chunk(report, _output_codes(words, out_formats),
+                          {name: expected[name] for name in out_formats}, inputs_at,
+                          max_report, constants=constants)
+            done += len(words)
+            if progress is not None:
+                progress(done, count)
+    _parse_status(report, harness.returncode, harness.stderr)
+    report.seconds = time.perf_counter() - start
+    return report
+
+
+def random_block_vectors(unit):
+    """Vectors per drawn block of :func:`cosim_random`: a multiple of the harness's input
+    block near :data:`CHUNK_VECTORS`."""
+    step = _block_vectors(len(as_unit(unit).input_formats))
+    return step * max(1, CHUNK_VECTORS // step)
 
 
 def simulate(build, inputs, n_codes=None, *, backpressure=0.0, gaps=0.0, seed=0):
