@@ -78,17 +78,18 @@ def test_vectors_refuses_exhaustive(capsys, tmp_path):
 
 
 def test_verilog_and_config_round_trip(capsys, tmp_path):
-    status, out, _ = _run(capsys, "verilog", "--design", "light", "--lights", "2",
-                          "--colour-bits", "10", "-o", str(tmp_path / "light.v"))
+    status, out, _ = _run(capsys, "verilog", "--design", "light", "--colour-bits", "10", "-o",
+                          str(tmp_path / "light.v"))
     assert status == 0 and "light unit" in out
     sidecar = json.loads((tmp_path / "light.json").read_text())
     assert sidecar["kind"] == "light" and sidecar["config"]["colour_bits"] == 10
     assert sidecar["ports"]["out_r"]["width"] == 10
     # The sidecar as --config gives the same unit; a flag changes it.
-    status, _, _ = _run(capsys, "verilog", "--config", str(tmp_path / "light.json"), "-o",
-                        str(tmp_path / "again.v"))
+    status, _, _ = _run(capsys, "verilog", "--config", str(tmp_path / "light.json"), "--name",
+                        "light", "-o", str(tmp_path / "again.v"))
     again = json.loads((tmp_path / "again.json").read_text())
     assert status == 0 and again["config"] == sidecar["config"]
+    assert (tmp_path / "again.v").read_text() == (tmp_path / "light.v").read_text()
     status, _, err = _run(capsys, "verilog", "--config", str(tmp_path / "light.json"),
                           "--design", "lobe", "-o", str(tmp_path / "lobe.v"))
     assert status == 2 and "contradicts --config" in err

@@ -43,7 +43,6 @@ def add_design_argument(parser):
 
 
 def run(args):
-    from fxshade.hdl.export import verilog
     stem, extension = os.path.splitext(args.output)
     if extension != ".v":
         raise ValueError(f"--output must name a .v file, not {args.output!r}")
@@ -57,7 +56,8 @@ def run(args):
                          f"{args.tb_count} and {args.tb_seed}")
     from fxshade.sim.tools.yowasp import note_first_yosys
     note_first_yosys("fxshade verilog")
-    verilog_text, sidecar = verilog(unit, name=name)
+    from fxshade.sim.tools.cache import cached_verilog
+    verilog_text, sidecar = cached_verilog(unit, name=name)
     bound = ""
     if unit.kind == "lobe":
         # A separate step from the export: the model's error bound over every input.
