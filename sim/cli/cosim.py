@@ -56,7 +56,7 @@ def add_arguments(parser):
 
 def run(args):
     from fxshade.sim.verify.cosim import (build_unit, check_simulatable, cosim_exhaustive,
-                                          cosim_random)
+                                          cosim_random, cosim_vectors)
     from fxshade.sim.tools.cache import cache_root
 
     if args.count is not None and args.count < 1:
@@ -96,7 +96,20 @@ def run(args):
         else:
             report = cosim_random(unit, args.count, seed=args.seed,
                                   distribution=args.distribution, **options)
+    corners = None
+    if not args.exhaustive:
+        # The unit's corner vectors too, under the same stalls.
+        options.pop("progress")
+        corners = cosim_vectors(unit, unit.corner_inputs(), seed=args.seed, **options)
     print(report.summary())
+    if corners is not None:
+        print(f"corner vectors: {corners.vectors} of {corners.expected_vectors} checked, "
+              f"{corners.mismatches} mismatches"
+              + ("" if corners.protocol_error is None else
+                 f", protocol error: {corners.protocol_error}"))
+        for mismatch in corners.first_mismatches:
+            print(f"  mismatch: {mismatch}")
+    ok = report.ok and (corners is None or corners.ok)
     print(f"wall time: {time.perf_counter() - start:.2f} s (export, build and simulation)")
-    print("PASS" if report.ok else "FAIL")
-    return 0 if report.ok else 1
+    print("PASS" if ok else "FAIL")
+    return 0 if ok else 1
