@@ -16,6 +16,10 @@ as a mantissa ``y`` in (2**-1/2, 2**1/2] and a shift ``e``:
    ``y``), so the hardware keeps only the bits that its proven bound (:attr:`RsqrtConfig.h_bits`,
    from every table entry at both ends of its interval) allows.
 
+The same analysis bounds the relative error of ``y`` after the table and after every step
+(:attr:`RsqrtConfig.error_bounds`), exactly, in rationals; a configuration whose steps could
+leave ``y`` outside its format or outside the range where that analysis holds is refused.
+
 Every intermediate is an integer code here, as in the hardware, so the model is the
 specification of :class:`fxshade.hdl.rsqrt.RsqrtCore` bit for bit.
 """
@@ -56,6 +60,15 @@ class RsqrtConfig:
     steps : tuple of int
         Fraction bits of each Newton-Raphson step, 0 to 3 steps, each 2 to 30 bits; the last
         (or ``table_frac`` without steps) is that of the mantissa ``y``.
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter: for a value outside its range, ``table_bits`` above the bits of
+        ``m`` (:attr:`m_frac` + 1), and a table or step whose proven relative error
+        (:attr:`error_bounds`) is too large for the next step (above 1/2) or for ``y``'s format
+        (``y`` could reach 2). Every configuration accepted computes in ``int64`` without
+        overflow.
     """
     x: FixedFormat = FixedFormat(False, 29, 28)
     x_min: float = 0.25
@@ -88,6 +101,10 @@ class RsqrtConfig:
                              f"{self.steps!r}")
         for index, frac in enumerate(self.steps):
             _int(frac, f"steps[{index}]", 2, 30)
+        if self.table_bits > self.m_frac + 1:
+            raise ValueError(f"table_bits must be at most {self.m_frac + 1} (the bits of m for "
+                             f"the x format {self.x}), not {self.table_bits}")
+        self._analysis  # refuses tables and steps that leave y unbounded, naming them
 
     # Range reduction.
 
@@ -169,33 +186,76 @@ class RsqrtConfig:
         return FixedFormat(True, bits, 0)
 
     @cached_property
+    def _analysis(self):
+        """``(h_bounds, error_bounds)``, exact (Fraction); raises ValueError for a table or
+        step that leaves ``y`` where the analysis does not hold."""
+        width = Fraction(2, 2 ** self.table_bits)
+        h0 = eps = Fraction(0)
+        for index in range(2 ** (self.table_bits - 2), 2 ** self.table_bits):
+            y0 = Fraction(self.table[index], 2 ** self.table_frac)
+            # 1 - m y0**2 is linear in m and sqrt(m) y0 - 1 monotonic: the ends are the worst.
+            for m in (index * width, (index + 1) * width):
+                q = m * y0 * y0
+                h0 = max(h0, abs(1 - q))
+                # |sqrt(q) - 1| = |q - 1| / (sqrt(q) + 1), and sqrt(q) >= min(1, q).
+                eps = max(eps, abs(q - 1) / (1 + min(1, q)))
+        errors = [eps]
+        bounds = []
+        exact_h = h0
+        for index, frac in enumerate(self.steps):
+            if eps > Fraction(1, 2):
+                name = "table_frac" if index == 0 else f"steps[{index - 1}]"
+                raise ValueError(f"{name}: the {'seed table' if index == 0 else 'step'} leaves "
+                                 f"y a relative error of up to {float(eps):.3g}, and a "
+                                 f"Newton-Raphson step needs at most 1/2 (more table_bits or "
+                                 f"fraction bits)")
+            # m, y**2 and m y**2 truncated: m y**2 - p < 2**-frac (y**2 + m + 1) < 6 2**-frac,
+            # since y**2 + m = (1 + eps)**2 / m + m <= 9/2 for m in [1/2, 2] and eps <= 1/2.
+            delta = Fraction(6, 2 ** frac)
+            bounds.append(exact_h + delta)
+            # y (1 + h/2) with y = m**-1/2 (1 + eps) and h = -2 eps - eps**2 + [0, delta): the
+            # relative error 3/2 eps**2 + eps**3 / 2 + (1 + eps) delta / 2, and the rounding of
+            # y, half an LSB of y > 1/2.
+            eps = Fraction(3, 2) * eps ** 2 + eps ** 3 / 2 + (1 + eps) * delta / 2 + \
+                Fraction(1, 2 ** frac)
+            # y <= 2**1/2 (1 + eps) must stay below 2 (its format, and int64's room).
+            top = Fraction(2 ** (frac + 1) - 1, 2 ** frac)
+            if 2 * (1 + eps) ** 2 > top ** 2:
+                raise ValueError(f"steps[{index}] = {frac} fraction bits leave y a relative "
+                                 f"error of up to {float(eps):.3g}: y could leave its format "
+                                 f"u{frac + 1}.{frac} (more fraction bits, or a finer table)")
+            errors.append(eps)
+            exact_h = 2 * eps + eps ** 2
+        return tuple(bounds), tuple(errors)
+
+    @property
     def h_bounds(self):
         """``max |h|`` of each step, an exact bound (Fraction).
 
         The first from every table entry at both ends of its interval (``1 - m y0**2`` is
         linear in ``m``) plus the truncations; each next one from the relative error ``eps``
-        of ``y`` that the previous step leaves: with ``y = m**-1/2 (1 + eps)``,
-        ``y (1 + h/2)`` has the relative error ``3/2 eps**2 + eps**3 / 2`` plus half the
-        truncation error of ``h`` and the rounding of ``y`` (half an LSB, ``y > 1/2``).
+        of ``y`` that the previous step leaves (:attr:`error_bounds`): ``|h| <= 2 eps +
+        eps**2`` plus the truncations of ``m``, ``y**2`` and ``m y**2``, below ``6 2**-frac``.
         """
-        width = Fraction(2, 2 ** self.table_bits)
-        h0 = Fraction(0)
-        for index in range(2 ** (self.table_bits - 2), 2 ** self.table_bits):
-            y0 = Fraction(self.table[index], 2 ** self.table_frac)
-            for m in (index * width, (index + 1) * width):
-                h0 = max(h0, abs(1 - m * y0 * y0))
-        # |1 - sqrt(1 - h)| <= |h| for |h| < 1: a coarse but safe eps of y0.
-        eps = h0 if h0 < 1 else Fraction(1)
-        bounds = []
-        exact_h = h0
-        for frac in self.steps:
-            # m, y**2 and m y**2 truncated: m y**2 - p < 2**-frac (y**2 + m + 1) < 6 2**-frac.
-            delta = Fraction(6, 2 ** frac)
-            bounds.append(exact_h + delta)
-            eps = Fraction(3, 2) * eps ** 2 + eps ** 3 / 2 + (1 + eps) * delta / 2 + \
-                Fraction(1, 2 ** frac)
-            exact_h = 2 * eps + eps ** 2
-        return tuple(bounds)
+        return self._analysis[0]
+
+    @property
+    def error_bounds(self):
+        """The relative error of ``y`` to ``m**-1/2`` after the table and after each step: an
+        exact bound (Fraction) for every ``m`` in [1/2, 2).
+
+        The table's from each entry at both ends of its interval; each step's, with
+        ``y = m**-1/2 (1 + eps)``: ``y (1 + h/2)`` has the relative error ``3/2 eps**2 +
+        eps**3 / 2`` plus half the truncation error of ``h`` (:attr:`h_bounds`) and the rounding
+        of ``y`` (half an LSB, ``y > 1/2``).
+        """
+        return self._analysis[1]
+
+    @property
+    def error_bound(self):
+        """The relative error of the output: ``|y 2**-e sqrt(x) - 1| <= error_bound`` for
+        every accepted ``x`` (the last of :attr:`error_bounds`)."""
+        return self.error_bounds[-1]
 
     @property
     def h_bits(self):
@@ -227,7 +287,10 @@ class RsqrtConfig:
 
 
 def _check_x(x_code, config, name):
-    x = check_codes(np.asarray(x_code), config.x, name)
+    try:
+        x = check_codes(np.asarray(x_code), config.x, name)
+    except TypeError as error:  # floats, NaN, booleans: not codes
+        raise ValueError(str(error)) from None
     if x.size and (x.min() < config.x_min_code or x.max() > config.x_max_code):
         bad = x[(x < config.x_min_code) | (x > config.x_max_code)][0]
         raise ValueError(f"{name} must lie in [{config.x_min}, {config.x_max}] (codes "
@@ -289,7 +352,8 @@ def rsqrt_evaluate(x_code, config=None):
     Raises
     ------
     ValueError
-        For a code outside the format or outside the range, or a non-integer input.
+        For a code outside the format or outside the range, or an input not of an integer
+        dtype (floats, NaN, booleans), naming ``x_code``.
     """
     config = RsqrtConfig() if config is None else config
     x = _check_x(x_code, config, "x_code").astype(np.int64)
