@@ -189,16 +189,19 @@ class RsqrtConfig:
     def _analysis(self):
         """``(h_bounds, error_bounds)``, exact (Fraction); raises ValueError for a table or
         step that leaves ``y`` where the analysis does not hold."""
-        width = Fraction(2, 2 ** self.table_bits)
-        h0 = eps = Fraction(0)
-        for index in range(2 ** (self.table_bits - 2), 2 ** self.table_bits):
-            y0 = Fraction(self.table[index], 2 ** self.table_frac)
-            # 1 - m y0**2 is linear in m and sqrt(m) y0 - 1 monotonic: the ends are the worst.
-            for m in (index * width, (index + 1) * width):
-                q = m * y0 * y0
-                h0 = max(h0, abs(1 - q))
-                # |sqrt(q) - 1| = |q - 1| / (sqrt(q) + 1), and sqrt(q) >= min(1, q).
-                eps = max(eps, abs(q - 1) / (1 + min(1, q)))
+        # q = m y0**2 at both ends of every interval, as integers over one denominator:
+        # 1 - m y0**2 is linear in m and sqrt(m) y0 - 1 monotonic, so the ends are the worst.
+        den = 1 << (self.table_bits - 1 + 2 * self.table_frac)
+        ends = [self.table[index] ** 2 * m
+                for index in range(2 ** (self.table_bits - 2), 2 ** self.table_bits)
+                for m in (index, index + 1)]
+        h0 = Fraction(max(abs(den - num) for num in ends), den)
+        # |sqrt(q) - 1| = |q - 1| / (sqrt(q) + 1), and sqrt(q) >= min(1, q): the largest found
+        # in floats, then taken exactly among those within float64's reach of it.
+        estimates = [abs(den - num) / (den + min(den, num)) for num in ends]
+        top = max(estimates)
+        eps = max(Fraction(abs(den - num), den + min(den, num))
+                  for num, estimate in zip(ends, estimates) if estimate >= top * (1 - 1e-9))
         errors = [eps]
         bounds = []
         exact_h = h0
