@@ -28,6 +28,7 @@ fragment in the input stream: a renderer holds them constant while a draw call's
 stream (uniform state), and per-fragment material (a textured ``kd``) works the same way.
 """
 
+import functools
 import math
 from dataclasses import dataclass, field, fields, replace
 
@@ -39,12 +40,21 @@ from .fixed import FixedFormat, check_codes
 from .reference import lyon
 from .rsqrt import RsqrtConfig, reduce, rsqrt_steps
 
-__all__ = ["CHANNELS", "LightingConfig", "lighting_fields", "lighting_evaluate",
-           "lighting_reference", "lighting_error_lsb"]
+__all__ = ["CHANNELS", "DIRECTION_LENGTH_MAX", "NORMALIZATIONS", "LightingConfig",
+           "lighting_fields", "check_fragments", "lighting_evaluate", "lighting_reference",
+           "lighting_error_lsb"]
 
 
 #: The colour channels, in port order.
 CHANNELS = ("r", "g", "b")
+
+#: The longest ``L`` or ``H`` accepted: unit vectors from the host, with room for their
+#: quantization. It keeps ``|N.L| 2**-e < 2**1/2 * 1.25 < 2`` in the one integer bit of
+#: :attr:`LightingConfig.dot_magnitude_format`, and the scaled dot products below 2.
+DIRECTION_LENGTH_MAX = 1.25
+
+#: The lobe normalizations the unit offers (:class:`~fxshade.model.config.NormKind` presets).
+NORMALIZATIONS = ("none", "seed", "blinn", "corrected")
 
 _AXES = ("x", "y", "z")
 
@@ -53,6 +63,22 @@ def _int(value, name, low, high):
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
         raise ValueError(f"{name} must be an int in [{low}, {high}], not {value!r}")
     return value
+
+
+#: The parameters of the rsqrt and lobe configurations that a LightingConfig sets from its own
+#: fields, by the name the stage's errors give them.
+_STAGE_NAMES = {"steps": "rsqrt_steps", "internal_frac": "lobe_internal_frac",
+                "out_frac": "lobe_out_frac"}
+
+
+def _stage_error(error):
+    """A stage configuration's ValueError, its parameter renamed to the LightingConfig field."""
+    text = str(error)
+    for name, field_name in _STAGE_NAMES.items():
+        if text.startswith(name) and not text[len(name):len(name) + 1].isalpha() and \
+                text[len(name):len(name) + 1] != "_":
+            return ValueError(field_name + text[len(name):])
+    return ValueError(text)
 
 
 @dataclass(frozen=True)
@@ -88,6 +114,13 @@ class LightingConfig:
         The lobe's energy normalization (``none``, ``seed``, ``blinn``, ``corrected``).
     pipeline : Pipeline
         Register placement and multiplier mapping of the RTL, shared by every stage.
+
+    Raises
+    ------
+    ValueError
+        For a field outside its range or an impossible combination, naming the field: the
+        rsqrt's (:class:`RsqrtConfig`) and the lobe's (:class:`DatapathConfig`) errors name
+        the field of this class that sets them.
     """
     normal_frac: int = 14
     length_min: float = 0.5
@@ -107,7 +140,15 @@ class LightingConfig:
     pipeline: Pipeline = field(default_factory=Pipeline)
 
     def __post_init__(self):
+        if not isinstance(self.rsqrt_steps, (tuple, list)) or len(self.rsqrt_steps) > 3:
+            raise ValueError(f"rsqrt_steps must be a tuple of at most 3 fraction-bit counts, "
+                             f"not {self.rsqrt_steps!r}")
         object.__setattr__(self, "rsqrt_steps", tuple(self.rsqrt_steps))
+        for index, frac in enumerate(self.rsqrt_steps):
+            _int(frac, f"rsqrt_steps[{index}]", 2, 30)
+        if self.normalization not in NORMALIZATIONS:
+            raise ValueError(f"normalization must be one of {', '.join(NORMALIZATIONS)}, not "
+                             f"{self.normalization!r}")
         _int(self.normal_frac, "normal_frac", 6, 20)
         _int(self.direction_frac, "direction_frac", 6, 20)
         _int(self.colour_bits, "colour_bits", 4, 12)
@@ -115,6 +156,8 @@ class LightingConfig:
         _int(self.lights, "lights", 1, 8)
         _int(self.dot_frac, "dot_frac", 8, 30)
         _int(self.cos_frac, "cos_frac", 8, 30)
+        _int(self.table_bits, "table_bits", 2, 12)
+        _int(self.table_frac, "table_frac", 2, 30)
         _int(self.lobe_internal_frac, "lobe_internal_frac", 8, 40)
         _int(self.lobe_out_frac, "lobe_out_frac", 4, 30)
         for name in ("length_min", "length_max"):
@@ -125,16 +168,19 @@ class LightingConfig:
         if not 0 < self.length_min <= self.length_max < 2:
             raise ValueError(f"length_min and length_max must satisfy 0 < length_min <= "
                              f"length_max < 2, not {self.length_min} and {self.length_max}")
+        if not isinstance(self.pipeline, Pipeline):
+            raise TypeError(f"pipeline must be a Pipeline, not {type(self.pipeline).__name__}")
+        # Built here, so that a bad combination fails now, naming its field.
+        try:
+            self.rsqrt
+            self.lobe
+        except ValueError as error:
+            raise _stage_error(error) from None
         dot_frac_max = self.dot_exact_frac + self.rsqrt.shift_min - 1
         if self.dot_frac > dot_frac_max:
             raise ValueError(f"dot_frac must be at most {dot_frac_max} (the exact dot's fraction "
                              f"bits less the rsqrt's left shift and a rounding bit), not "
                              f"{self.dot_frac}")
-        if not isinstance(self.pipeline, Pipeline):
-            raise TypeError(f"pipeline must be a Pipeline, not {type(self.pipeline).__name__}")
-        # Built once here, so that a bad combination fails now, naming its field.
-        self.rsqrt
-        self.lobe
         if self.accumulator_bits > 62:
             raise ValueError(f"the colour accumulator needs {self.accumulator_bits} bits; at most "
                              f"62 are supported (fewer lights, colour bits or fraction bits)")
@@ -172,19 +218,14 @@ class LightingConfig:
     @property
     def rsqrt(self):
         """The rsqrt unit's configuration, for ``x`` in ``[length_min**2, length_max**2]``."""
-        return RsqrtConfig(x=self.x_format, x_min=self.length_min ** 2,
-                           x_max=self.length_max ** 2, table_bits=self.table_bits,
-                           table_frac=self.table_frac, steps=self.rsqrt_steps)
+        return _rsqrt_config(self.x_format, self.length_min ** 2, self.length_max ** 2,
+                             self.table_bits, self.table_frac, self.rsqrt_steps)
 
     @property
     def lobe(self):
         """The lobe unit's configuration: its cos is the scaled ``N^.H``."""
-        return DatapathConfig.from_widths(cos_frac=self.cos_frac,
-                                          n_bits=self.n_format.word_bits,
-                                          internal_frac=self.lobe_internal_frac,
-                                          out_frac=self.lobe_out_frac,
-                                          normalization=self.normalization,
-                                          pipeline=self.pipeline)
+        return _lobe_config(self.cos_frac, self.n_format.word_bits, self.lobe_internal_frac,
+                            self.lobe_out_frac, self.normalization, self.pipeline)
 
     @property
     def dot_exact_frac(self):
@@ -333,6 +374,20 @@ class LightingConfig:
         return cls(**values)
 
 
+@functools.lru_cache(maxsize=256)
+def _rsqrt_config(x, x_min, x_max, table_bits, table_frac, steps):
+    # Shared by the configurations that agree on them: the table and its proof are built once.
+    return RsqrtConfig(x=x, x_min=x_min, x_max=x_max, table_bits=table_bits,
+                       table_frac=table_frac, steps=steps)
+
+
+@functools.lru_cache(maxsize=256)
+def _lobe_config(cos_frac, n_bits, internal_frac, out_frac, normalization, pipeline):
+    return DatapathConfig.from_widths(cos_frac=cos_frac, n_bits=n_bits,
+                                      internal_frac=internal_frac, out_frac=out_frac,
+                                      normalization=normalization, pipeline=pipeline)
+
+
 def lighting_fields(config):
     """``(inputs, outputs)``: ``{field: FixedFormat}`` of the unit's ports, in port order.
 
@@ -353,18 +408,47 @@ def lighting_fields(config):
 
 
 def check_fragments(inputs, config):
-    """``inputs`` as int64 arrays checked against their formats, the normal's length and the
-    shininess range; raises ValueError naming the field."""
+    """``inputs`` as flat int64 arrays, checked; raises naming the field.
+
+    Parameters
+    ----------
+    inputs : dict of array_like
+        ``{field: codes}`` of :func:`lighting_fields`, every field of the same length.
+    config : LightingConfig
+
+    Returns
+    -------
+    dict
+        ``{field: int64 array}``, in port order.
+
+    Raises
+    ------
+    ValueError
+        For missing or unknown fields, fields of unequal lengths, a code outside its format,
+        a normal whose length lies outside ``[length_min, length_max]``, an ``L`` or ``H``
+        longer than :data:`DIRECTION_LENGTH_MAX`, or ``n`` above ``n_max``.
+    TypeError
+        For codes not of an integer dtype (as :func:`~fxshade.model.fixed.check_codes`).
+    """
     formats, _ = lighting_fields(config)
-    if not isinstance(inputs, dict) or set(inputs) != set(formats):
-        names = ", ".join(map(str, inputs)) if isinstance(inputs, dict) else repr(inputs)
-        raise ValueError(f"inputs must have the fields {', '.join(formats)}, not {names}")
+    if not isinstance(inputs, dict):
+        raise ValueError(f"inputs must be a dict of the fields {', '.join(formats)}, not "
+                         f"{type(inputs).__name__}")
+    missing = [name for name in formats if name not in inputs]
+    unknown = sorted(map(str, set(inputs) - set(formats)))
+    if missing or unknown:
+        parts = ([f"lacks {', '.join(missing)}"] if missing else []) + \
+            ([f"has unknown fields {', '.join(unknown)}"] if unknown else [])
+        raise ValueError(f"inputs {' and '.join(parts)} (the fields of {config.lights} "
+                         f"light(s) are {', '.join(formats)})")
     checked = {name: check_codes(np.asarray(inputs[name]).reshape(-1), fmt,
                                  f"inputs[{name!r}]").astype(np.int64)
                for name, fmt in formats.items()}
-    lengths = {len(codes) for codes in checked.values()}
-    if len(lengths) > 1:
-        raise ValueError("inputs must have fields of equal length")
+    first = next(iter(formats))
+    for name, codes in checked.items():
+        if len(codes) != len(checked[first]):
+            raise ValueError(f"inputs[{name!r}] has {len(codes)} codes and inputs[{first!r}] "
+                             f"{len(checked[first])}: every field must have the same length")
     n = checked["n"]
     if n.size and n.max() > config.n_max:
         raise ValueError(f"inputs['n'] must lie in [0, {config.n_max}] (n_max), not "
@@ -378,6 +462,20 @@ def check_fragments(inputs, config):
         raise ValueError(f"the normal (nx, ny, nz) must have a length in [{config.length_min}, "
                          f"{config.length_max}] (length_min, length_max), not {length:.6g} "
                          f"at fragment {index}")
+    # |V|**2 <= 1.25**2 in codes: 16 V.V <= 25 2**(2 frac).
+    limit = 25 << (2 * config.direction_frac)
+    for light in range(config.lights):
+        for vector in "lh":
+            codes = [checked[f"{vector}{light}{axis}"] for axis in _AXES]
+            long = 16 * sum(c * c for c in codes) > limit
+            if long.any():
+                index = int(np.flatnonzero(long)[0])
+                length = math.sqrt(sum(int(c[index]) ** 2 for c in codes)) * \
+                    2.0 ** -config.direction_frac
+                name = f"{vector}{light}"
+                raise ValueError(f"the vector ({name}x, {name}y, {name}z) must have a length of "
+                                 f"at most {DIRECTION_LENGTH_MAX} (a unit vector), not "
+                                 f"{length:.6g} at fragment {index}")
     return checked
 
 
@@ -404,11 +502,15 @@ def dot_magnitude(dots, e, config):
 
 def scale(dots, y, e, config):
     """``sign(d) round(|d|' y)`` in the cos format: the rsqrt scaling of exact dot products
-    ``dots`` (``rsqrt(N.N) ~ y 2**-e``)."""
+    ``dots`` (``rsqrt(N.N) ~ y 2**-e``); exact when the cos format has as many fraction bits
+    as the product or more."""
     product = dot_magnitude(dots, e, config) * y
     shift = config.dot_magnitude_format.frac_bits + config.rsqrt.y_format.frac_bits - \
         config.cos_frac
-    rounded = (product + (np.int64(1) << (shift - 1))) >> shift
+    if shift > 0:
+        rounded = (product + (np.int64(1) << (shift - 1))) >> shift
+    else:
+        rounded = product << -shift
     return np.where(dots < 0, -rounded, rounded)
 
 
@@ -451,8 +553,10 @@ def lighting_evaluate(inputs, config=None, *, threads=None, checked=False):
     Raises
     ------
     ValueError
-        For a missing field, a code outside its format, a normal outside the length range or
-        an exponent above ``n_max``.
+        As :func:`check_fragments`: for a missing field, a code outside its format, a normal
+        outside the length range, a light vector too long or an exponent above ``n_max``.
+    TypeError
+        For codes not of an integer dtype.
     """
     config = LightingConfig() if config is None else config
     if not checked:
