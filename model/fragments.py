@@ -8,6 +8,8 @@ is, within the lobe's lit range ``(1 - cos) n < 16``) and a share of saturated c
 """
 
 import itertools
+import math
+from fractions import Fraction
 
 import numpy as np
 
@@ -71,10 +73,19 @@ def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
     """``count`` random fragments of ``config``, as ``{field: int64 codes}``.
 
     Normals in every direction with lengths across the accepted range (an eighth each at its
-    ends); each light's ``L`` above the surface for seven eighths of the fragments; ``H`` near
-    the normal for ``highlight_fraction`` of them (``(1 - N^.H) n`` uniform in [0, 20]), else
-    the half vector of ``L`` and a random viewer; colour codes uniform, a sixteenth of each
-    saturated at the largest code; ``n`` uniform in [0, n_max], an eighth each at 0 and n_max.
+    ends, within an LSB); each light's ``L`` above the surface (``N.L > 0``) for seven eighths
+    of the fragments; ``H`` near the normal for ``highlight_fraction`` of them (``(1 - N^.H) n``
+    uniform in [0, 20], beyond the lobe's lit range ``(1 - cos) n < 16``), else the half vector
+    of ``L`` and a random viewer; colour codes uniform, a sixteenth of each saturated at the
+    largest code; ``n`` uniform in [0, n_max], an eighth each at 0 and n_max. The same
+    ``seed`` and ``count`` give the same fragments; configurations that differ only in their
+    widths get the same geometry, quantized to their formats.
+
+    Raises
+    ------
+    ValueError
+        For a negative or non-integer ``count`` or ``seed``, or ``highlight_fraction`` outside
+        [0, 1].
     """
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
         raise ValueError(f"count must be an int >= 0, not {count!r}")
@@ -101,8 +112,9 @@ def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
     lights = []
     for _ in range(config.lights):
         direction = _random_directions(rng, count)
-        above = np.sum(direction * axis, axis=1) < 0
-        flip = above & (rng.random(count) < 7 / 8)
+        # Half start below the surface; three quarters of those flipped: 7/8 above.
+        below = np.sum(direction * axis, axis=1) < 0
+        flip = below & (rng.random(count) < 3 / 4)
         direction[flip] = -direction[flip]
         viewer = _random_directions(rng, count)
         half = _unit(direction + viewer + 1e-9 * axis)
@@ -122,6 +134,70 @@ def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
     return inputs
 
 
+def _perpendicular(codes, fmt):
+    """Integer codes of ``fmt`` exactly perpendicular to the integer vector ``codes``
+    (``N.L == 0``), of the length nearest to 1 that a few lattice points around the real unit
+    perpendicular offer; None if none is within 1/16 of unit length.
+
+    The integer vectors perpendicular to ``N = (a, b, c)`` form a lattice with the basis
+    ``(b, -a, 0) / d`` and ``(s c, t c, -d)`` (``N`` divided by its gcd, ``d = gcd(a, b) = s a +
+    t b``); its Lagrange-reduced basis gives the points nearest to any target in the plane.
+    """
+    a, b, c = (int(v) for v in codes)
+    g = math.gcd(a, b, c)
+    a, b, c = a // g, b // g, c // g
+    if a == 0 and b == 0:
+        v1, v2 = (1, 0, 0), (0, 1, 0)
+    else:
+        d, s, t = _egcd(a, b)
+        v1, v2 = (b // d, -a // d, 0), (s * c, t * c, -d)
+    v1, v2 = _lagrange(v1, v2)
+    one = 1 << fmt.frac_bits
+    axis = _unit(np.array([a, b, c], dtype=np.float64))
+    helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
+    target = _unit(np.cross(axis, helper)) * one
+    gram = np.array([[_dot(v1, v1), _dot(v1, v2)], [_dot(v1, v2), _dot(v2, v2)]], dtype=float)
+    alpha = np.linalg.solve(gram, [float(np.dot(v1, target)), float(np.dot(v2, target))])
+    best = None
+    for i, j in itertools.product(range(-2, 3), repeat=2):
+        k1, k2 = int(round(alpha[0])) + i, int(round(alpha[1])) + j
+        vector = tuple(k1 * p + k2 * q for p, q in zip(v1, v2))
+        if not all(fmt.holds(v) for v in vector) or not any(vector):
+            continue
+        error = abs(math.sqrt(_dot(vector, vector)) / one - 1)
+        if best is None or error < best[0]:
+            best = (error, vector)
+    if best is None or best[0] > 1 / 16:
+        return None
+    return np.array(best[1], dtype=np.int64)
+
+
+def _dot(u, v):
+    return sum(p * q for p, q in zip(u, v))
+
+
+def _egcd(a, b):
+    """``(d, s, t)`` with ``d = gcd(a, b) = s a + t b > 0``."""
+    s0, s1, t0, t1 = 1, 0, 0, 1
+    while b:
+        q = a // b
+        a, b = b, a - q * b
+        s0, s1 = s1, s0 - q * s1
+        t0, t1 = t1, t0 - q * t1
+    return (a, s0, t0) if a > 0 else (-a, -s0, -t0)
+
+
+def _lagrange(u, v):
+    """The Lagrange (Gauss) reduction of the basis ``u, v`` of a two-dimensional lattice."""
+    while True:
+        if _dot(u, u) > _dot(v, v):
+            u, v = v, u
+        mu = round(Fraction(_dot(u, v), _dot(u, u)))
+        if mu == 0:
+            return u, v
+        v = tuple(q - mu * p for p, q in zip(u, v))
+
+
 def _normal_at(direction, length, config):
     """The codes of the normal ``direction * length``, nudged by LSBs of length into the
     accepted range where the rounding of the components leaves it."""
@@ -136,10 +212,16 @@ def _normal_at(direction, length, config):
 
 
 def corner_fragments(config):
-    """The corner fragments of ``config``: normals along an axis and a diagonal at the
-    shortest and the longest accepted length; ``L`` grazing (``N.L`` exactly zero and one LSB
-    either side), along ``N`` and below the surface; ``H`` along ``N`` and at the edge of the
-    lit range; ``n`` at 0, 1 and ``n_max``; colours all zero, all full and mixed."""
+    """The corner fragments of ``config``, as ``{field: int64 codes}``.
+
+    Normals along an axis, the diagonal and a skew direction, each at the shortest and the
+    longest accepted length; ``L`` grazing (``N.L`` exactly zero wherever the formats hold a
+    perpendicular within 1/16 of unit length, which the axis and the diagonal always do;
+    and the grazing ``L`` one LSB either way along ``N``'s largest component), along ``N``
+    and opposite; ``H`` along ``N``, at the edge of the lit range of ``n_max`` and grazing;
+    ``n`` at 0, 1 and ``n_max``; the colours (every material and light colour alike) all
+    zero, all full and mixed. Every light gets the same ``L`` and ``H``.
+    """
     dfmt = config.direction_format
     normals, l_vectors, h_vectors = [], [], []
     directions = [np.array([0, 0, 1.0]), _unit(np.array([1.0, 1.0, 1.0])),
@@ -148,9 +230,11 @@ def corner_fragments(config):
                for length in (config.length_min, config.length_max) for direction in directions]
     for codes in lengths:
         axis = _unit(codes.astype(np.float64))
-        # A direction exactly perpendicular in codes: N x e, rescaled.
-        helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
-        perpendicular = quantize_directions(_unit(np.cross(axis, helper))[None], dfmt)[0]
+        perpendicular = _perpendicular(codes, dfmt)
+        if perpendicular is None:
+            # No exact one near unit length: the nearest codes to the real perpendicular.
+            helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
+            perpendicular = quantize_directions(_unit(np.cross(axis, helper))[None], dfmt)[0]
         along = quantize_directions(axis[None], dfmt)[0]
         edge = quantize_directions(_tilted(np.random.default_rng(0), axis[None],
                                            np.array([16.0 / config.n_max]))[:1], dfmt)[0]
