@@ -153,7 +153,7 @@ class RsqrtConfig:
         """The seed table: ``2**table_bits`` codes with ``table_frac`` fraction bits, zero for
         the indices below ``2**(table_bits - 2)`` that ``m >= 1/2`` never reaches."""
         entries = []
-        width = Fraction(2, 2 ** self.table_bits)
+        width = 2.0 ** (1 - self.table_bits)  # the interval ends are exact in float64
         for index in range(2 ** self.table_bits):
             if index < 2 ** (self.table_bits - 2):
                 entries.append(0)
