@@ -41,8 +41,8 @@ from .reference import lyon
 from .rsqrt import RsqrtConfig, reduce, rsqrt_steps
 
 __all__ = ["CHANNELS", "DIRECTION_LENGTH_MAX", "NORMALIZATIONS", "LightingConfig",
-           "lighting_fields", "check_fragments", "lighting_evaluate", "lighting_reference",
-           "lighting_error_lsb"]
+           "lighting_fields", "check_fragments", "lighting_evaluate", "lighting_accumulators",
+           "round_accumulators", "lighting_reference", "lighting_error_lsb"]
 
 
 #: The colour channels, in port order.
@@ -514,22 +514,35 @@ def scale(dots, y, e, config):
     return np.where(dots < 0, -rounded, rounded)
 
 
-def combine(inputs, diffuse, specular, config):
-    """The output codes ``{r, g, b}`` from the diffuse and specular codes of every light
-    (lists of arrays, already gated)."""
+def accumulate(inputs, diffuse, specular, config):
+    """The accumulators ``{r, g, b}`` (``A``, :attr:`LightingConfig.accumulator_bits`) from
+    the diffuse and specular codes of every light (lists of arrays, already gated)."""
     f = config.combine_frac
     fd = f - config.cos_frac
     fs = f - config.specular_format.frac_bits
-    c_max = config.colour_max
-    outputs = {}
+    accumulators = {}
     for c in CHANNELS:
         acc = (inputs[f"ka{c}"] * inputs[f"la{c}"]) << f
         for light, (d, s) in enumerate(zip(diffuse, specular)):
             term = ((inputs[f"kd{c}"] * d) << fd) + ((inputs[f"ks{c}"] * s) << fs)
             acc = acc + inputs[f"lc{light}{c}"] * term
-        b = (acc + (c_max << (f - 1))) >> f
-        outputs[c] = np.minimum(c_max, b // c_max)
-    return outputs
+        accumulators[c] = acc
+    return accumulators
+
+
+def combine(inputs, diffuse, specular, config):
+    """The output codes ``{r, g, b}`` from the diffuse and specular codes of every light
+    (lists of arrays, already gated)."""
+    return round_accumulators(accumulate(inputs, diffuse, specular, config), config)
+
+
+def round_accumulators(accumulators, config):
+    """``min(C, round(A / (C 2**F)))``, ties up, exactly: the output codes of the
+    accumulators ``{r, g, b}``."""
+    f = config.combine_frac
+    c_max = config.colour_max
+    return {c: np.minimum(c_max, ((acc + (c_max << (f - 1))) >> f) // c_max)
+            for c, acc in accumulators.items()}
 
 
 def lighting_evaluate(inputs, config=None, *, threads=None, checked=False):
@@ -561,6 +574,24 @@ def lighting_evaluate(inputs, config=None, *, threads=None, checked=False):
     config = LightingConfig() if config is None else config
     if not checked:
         inputs = check_fragments(inputs, config)
+    return combine(inputs, *_terms(inputs, config, threads), config)
+
+
+def lighting_accumulators(inputs, config=None, *, threads=None, checked=False):
+    """The colour accumulators of fragments before their rounding, bit-accurate:
+    ``{"r", "g", "b"}`` of int64 codes ``A``, with ``out = min(C, round(A / (C 2**F)))``
+    (:func:`round_accumulators`); ``A / (C 2**F)`` is the output in LSBs, unrounded.
+
+    Parameters and errors as :func:`lighting_evaluate`.
+    """
+    config = LightingConfig() if config is None else config
+    if not checked:
+        inputs = check_fragments(inputs, config)
+    return accumulate(inputs, *_terms(inputs, config, threads), config)
+
+
+def _terms(inputs, config, threads):
+    """``(diffuse, specular)``: the gated codes ``D_i`` and ``S_i`` of every light."""
     rsqrt = config.rsqrt
     e, m = reduce(normal_square(inputs, config), rsqrt)
     y = rsqrt_steps(m, rsqrt)
@@ -573,7 +604,7 @@ def lighting_evaluate(inputs, config=None, *, threads=None, checked=False):
         diffuse.append(np.where(gate, scale(dl, y, e, config), 0))
         s = lobe_evaluate(scale(dh, y, e, config), inputs["n"], lobe, threads=threads)
         specular.append(np.where(gate, s, 0))
-    return combine(inputs, diffuse, specular, config)
+    return diffuse, specular
 
 
 def lighting_reference(inputs, config=None):
