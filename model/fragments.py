@@ -5,6 +5,8 @@ Uniform codes would mostly test the refusal of normals outside the length range 
 fragments; :func:`random_fragments` draws normals of accepted lengths in every direction, light
 vectors mostly above the surface, half of the half vectors near the normal (where the highlight
 is, within the lobe's lit range ``(1 - cos) n < 16``) and a share of saturated colours.
+:func:`stress_fragments` draws where the error is largest (the steepest part of the lobe, just
+below saturation), which random colours rarely reach.
 """
 
 import itertools
@@ -15,7 +17,7 @@ import numpy as np
 
 from .lighting import CHANNELS, check_fragments, lighting_fields
 
-__all__ = ["corner_fragments", "random_fragments", "quantize_directions"]
+__all__ = ["corner_fragments", "random_fragments", "stress_fragments", "quantize_directions"]
 
 _AXES = ("x", "y", "z")
 
@@ -69,6 +71,14 @@ def _assemble(normal_codes, lights, material, config):
     return {name: np.ascontiguousarray(inputs[name], dtype=np.int64) for name in formats}
 
 
+def _check_count_seed(count, seed):
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
+        raise ValueError(f"count must be an int >= 0, not {count!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0, not {seed!r}")
+    return int(count), int(seed)
+
+
 def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
     """``count`` random fragments of ``config``, as ``{field: int64 codes}``.
 
@@ -87,13 +97,42 @@ def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
         For a negative or non-integer ``count`` or ``seed``, or ``highlight_fraction`` outside
         [0, 1].
     """
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
-        raise ValueError(f"count must be an int >= 0, not {count!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an int >= 0, not {seed!r}")
+    count, seed = _check_count_seed(count, seed)
     if not 0 <= highlight_fraction <= 1:
         raise ValueError(f"highlight_fraction must lie in [0, 1], not {highlight_fraction!r}")
-    count = int(count)
+    return _draw(config, count, seed, highlight_fraction, stress=False)
+
+
+def stress_fragments(config, count, seed=0):
+    """``count`` fragments of ``config`` where the unit's error is largest, as
+    ``{field: int64 codes}``.
+
+    The output saturates at 1.0, so the largest error is just below it, where the specular
+    term dominates and the lobe is steepest: there an error ``dc`` of the cos moves the output
+    by about ``C n dc`` LSBs (``d(lobe)/d(cos) = n lobe / t``, and ``ks lc s(n) lobe`` is
+    at most 1), whatever the normalization. So every light's ``L`` is above the surface (but
+    where its quantization moves a grazing one onto it), ``H`` lies within ``(1 - N^.H) n``
+    uniform in [0, 1] of the normal, ``n`` is ``n_max`` for half of the fragments and
+    uniform in [n_max / 2, n_max] for the rest, ``ks`` is full and each light's colour
+    ``lc = C / (lights s(n) u)`` with ``u`` uniform in [1, 5/4] (full where that is above
+    ``C``), so that the specular sum at the peak lies within the top fifth of the output
+    range; ``kd``, ``ka`` and ``la`` are uniform in [0, C / 8], which moves where the output
+    rounds.
+    The geometry of the normals is that of :func:`random_fragments`; the same ``seed`` and
+    ``count`` give the same fragments.
+
+    Raises
+    ------
+    ValueError
+        For a negative or non-integer ``count`` or ``seed``.
+    """
+    count, seed = _check_count_seed(count, seed)
+    return _draw(config, count, seed, 1.0, stress=True)
+
+
+def _draw(config, count, seed, highlight_fraction, stress):
+    """The fragments of :func:`random_fragments` or, with ``stress``, of
+    :func:`stress_fragments`: the same random draws, in the same order."""
     rng = np.random.default_rng(seed)
     normal = _normals(rng, count, config)
     normal_codes = quantize_directions(normal, config.normal_format)
@@ -102,6 +141,9 @@ def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
     n[: count // 8] = 0
     n[count // 8: count // 4] = config.n_max
     rng.shuffle(n)
+    if stress:
+        n = np.where(np.arange(count) % 2 == 0, config.n_max,
+                     config.n_max - n * (config.n_max - config.n_max // 2) // config.n_max)
     c_max = config.colour_max
 
     def colours(size):
@@ -114,12 +156,12 @@ def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
         direction = _random_directions(rng, count)
         # Half start below the surface; three quarters of those flipped: 7/8 above.
         below = np.sum(direction * axis, axis=1) < 0
-        flip = below & (rng.random(count) < 3 / 4)
+        flip = below & (rng.random(count) < (1.0 if stress else 3 / 4))
         direction[flip] = -direction[flip]
         viewer = _random_directions(rng, count)
         half = _unit(direction + viewer + 1e-9 * axis)
         near = rng.random(count) < highlight_fraction
-        spread = rng.uniform(0.0, 20.0, size=count) / np.maximum(n, 1)
+        spread = rng.uniform(0.0, 1.0 if stress else 20.0, size=count) / np.maximum(n, 1)
         half[near] = _tilted(rng, axis[near], np.minimum(spread[near], 2.0))
         fmt = config.direction_format
         lights.append((quantize_directions(direction, fmt), quantize_directions(half, fmt),
@@ -129,9 +171,29 @@ def random_fragments(config, count, seed=0, *, highlight_fraction=0.5):
         codes = colours(count)
         material.update({f"{name}{c}": codes[:, i] for i, c in enumerate(CHANNELS)})
     material["n"] = n
+    if stress:
+        _stress_colours(rng, lights, material, n, config)
     inputs = _assemble(normal_codes, lights, material, config)
     check_fragments(inputs, config)
     return inputs
+
+
+def _stress_colours(rng, lights, material, n, config):
+    """The colours of :func:`stress_fragments`, in place: ``ks`` full, ``lc`` that brings the
+    specular sum just below saturation, ``kd``, ``ka`` and ``la`` small."""
+    c_max = config.colour_max
+    count = len(n)
+    lobe = config.lobe
+    factor = lobe.normalization.factor(n.astype(np.float64)) if lobe.normalization.enabled \
+        else np.ones(count)
+    for _, _, colour in lights:
+        u = rng.uniform(1.0, 1.25, size=(count, 3))
+        colour[...] = np.clip(np.rint(c_max / (config.lights * factor[:, None] * u)), 1, c_max)
+    for name in ("ka", "kd", "la"):
+        for c in CHANNELS:
+            material[f"{name}{c}"] = rng.integers(0, c_max // 8, size=count, endpoint=True)
+    for c in CHANNELS:
+        material[f"ks{c}"] = np.full(count, c_max, dtype=np.int64)
 
 
 def _perpendicular(codes, fmt):
@@ -236,8 +298,10 @@ def corner_fragments(config):
             helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
             perpendicular = quantize_directions(_unit(np.cross(axis, helper))[None], dfmt)[0]
         along = quantize_directions(axis[None], dfmt)[0]
+        # (1 - cos) n_max = 16, or H opposite N where n_max < 8 lights every direction.
         edge = quantize_directions(_tilted(np.random.default_rng(0), axis[None],
-                                           np.array([16.0 / config.n_max]))[:1], dfmt)[0]
+                                           np.array([min(2.0, 16.0 / config.n_max)]))[:1],
+                                   dfmt)[0]
         candidates_l = [perpendicular, along, -along]
         # One LSB either side of grazing.
         for sign in (1, -1):
