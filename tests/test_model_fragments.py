@@ -1,9 +1,11 @@
 import numpy as np
 import pytest
 
-from fxshade.model.fragments import corner_fragments, quantize_directions, random_fragments
+from fxshade.model.fragments import (corner_fragments, quantize_directions, random_fragments,
+                                     stress_fragments)
 from fxshade.model.fixed import FixedFormat
-from fxshade.model.lighting import DIRECTION_LENGTH_MAX, LightingConfig, lighting_fields
+from fxshade.model.lighting import (DIRECTION_LENGTH_MAX, LightingConfig, lighting_error_lsb,
+                                    lighting_evaluate, lighting_fields)
 
 AXES = "xyz"
 
@@ -142,6 +144,17 @@ def test_corner_fragments_hold_the_named_corners(name):
         assert full.all(axis=1).any() and (~full).all(axis=1).any()
 
 
+@pytest.mark.parametrize("n_max", [1, 4, 7, 8, 9])
+def test_corner_fragments_of_small_n_max(n_max):
+    # Below n_max = 8 the lit range (1 - cos) n < 16 covers every direction: the edge H is
+    # the one opposite N, still a unit vector.
+    config = LightingConfig(n_max=n_max)
+    corners = corner_fragments(config)
+    in_formats(corners, config)
+    length = lengths(corners, "h0", config.direction_frac)
+    assert np.abs(length - 1).max() < 1 / 16  # the grazing H within 1/16, the others unit
+
+
 def test_corner_fragments_every_n_and_colour_at_each_geometry():
     config = LightingConfig()
     corners = corner_fragments(config)
@@ -185,3 +198,47 @@ def test_highlight_fraction_moves_the_half_vectors():
     # Where n >= 64, a random half vector is within the lit range for about a sixth.
     assert near(every) > 0.99 and near(none) < 0.25
     assert abs(near(half) - (near(every) + near(none)) / 2) < 0.02
+
+
+@pytest.mark.parametrize("name", ["default", "three-lights", "coarse"])
+def test_stress_fragments(name):
+    config = CONFIGS[name]
+    inputs = stress_fragments(config, 20_000, seed=4)
+    assert all(np.array_equal(a, b)
+               for a, b in zip(inputs.values(), stress_fragments(config, 20_000, 4).values()))
+    in_formats(inputs, config)
+    c_max = config.colour_max
+    n = inputs["n"]
+    # n_max for half, the rest within [n_max / 2, n_max].
+    assert (n[::2] == config.n_max).all() and (n >= config.n_max // 2).all()
+    # Every light lit (but where the quantization of a grazing L lands on the surface), H
+    # within (1 - N^.H) n <= 1 of N (and the quantization).
+    for light in range(config.lights):
+        assert (dot(inputs, "n", f"l{light}") > 0).mean() > 0.99
+        cos = dot(inputs, "n", f"h{light}") / (
+            lengths(inputs, "n", 0) * lengths(inputs, f"h{light}", 0))
+        assert ((1 - cos) * n <= 1 + n * 2.0 ** (2 - config.direction_frac)).all()
+    # Full ks, small kd, ka, la; light colours that put the specular peak near saturation.
+    for c in "rgb":
+        assert (inputs[f"ks{c}"] == c_max).all()
+        for name in ("kd", "ka", "la"):
+            assert inputs[f"{name}{c}"].max() <= c_max // 8
+    factor = config.lobe.normalization.factor(n.astype(float)) \
+        if config.lobe.normalization.enabled else 1.0
+    peak = sum(inputs[f"lc{light}r"] for light in range(config.lights)) / c_max * factor
+    clipped = inputs["lc0r"] == c_max
+    assert ((peak[~clipped] > 0.75) & (peak[~clipped] < 1.05)).all()
+
+
+def test_stress_fragments_find_larger_errors_than_random_ones():
+    # A configuration with narrow widths: the stress set finds its worst errors.
+    config = LightingConfig(cos_frac=15, lobe_out_frac=9, lobe_internal_frac=14, dot_frac=16,
+                            table_bits=8, table_frac=8, rsqrt_steps=(16,))
+    random = lighting_error_lsb(random_fragments(config, 50_000, seed=1), config).max()
+    stress = lighting_error_lsb(stress_fragments(config, 50_000, seed=1), config).max()
+    assert stress > random > 0.5
+    # Hardly any stress fragment saturates.
+    out = lighting_evaluate(stress_fragments(config, 20_000, seed=2), config)
+    assert np.mean(out["r"] == config.colour_max) < 0.01
+    with pytest.raises(ValueError, match="count must be an int >= 0"):
+        stress_fragments(config, -1)

@@ -8,8 +8,9 @@ import pytest
 from fxshade.model.config import Pipeline
 from fxshade.model.fragments import corner_fragments, random_fragments
 from fxshade.model.lighting import (CHANNELS, DIRECTION_LENGTH_MAX, LightingConfig,
-                                    check_fragments, combine, lighting_error_lsb,
-                                    lighting_evaluate, lighting_fields, lighting_reference)
+                                    check_fragments, combine, lighting_accumulators,
+                                    lighting_error_lsb, lighting_evaluate, lighting_fields,
+                                    lighting_reference, round_accumulators)
 from fxshade.model.tiling import dsp_blocks
 
 AXES = "xyz"
@@ -154,6 +155,27 @@ def test_combine_rounds_to_nearest_ties_up(colour_bits):
             if i < count // 4:
                 assert (value * c_max).denominator == 2
             assert out[c][i] == min(c_max, math.floor(value * c_max + HALF))
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_accumulators_before_the_rounding(name):
+    config = CONFIGS[name]
+    inputs = concatenate(random_fragments(config, 3000, seed=6), corner_fragments(config))
+    accumulators = lighting_accumulators(inputs, config)
+    out = lighting_evaluate(inputs, config)
+    assert round_accumulators(accumulators, config).keys() == out.keys()
+    assert all(np.array_equal(round_accumulators(accumulators, config)[c], out[c])
+               for c in CHANNELS)
+    reference = lighting_reference(inputs, config)
+    c_max = config.colour_max
+    for c in CHANNELS:
+        assert 0 <= accumulators[c].min() and accumulators[c].max() < 2 ** config.accumulator_bits
+        value = np.minimum(c_max, accumulators[c] / (c_max * 2.0 ** config.combine_frac))
+        # Rounded, within half an LSB more than unrounded (which for the default is within
+        # half an LSB: faithful).
+        unrounded = np.abs(value - reference[c]).max()
+        assert np.abs(out[c] - reference[c]).max() <= unrounded + 0.5
+        assert unrounded < 0.5 or name != "default"
 
 
 def test_divide_constants_are_exact():
