@@ -30,12 +30,15 @@ from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from fxshade.model.targets import MULTIPLIER_BUILDS, target as _target
+from fxshade.model.targets import MULTIPLIER_BUILDS, PLAIN_MAPPINGS, target as _target
 from fxshade.model.tiling import square_plan
 
-from .fixed import name_unused
+from .constmul import (constant_multiply, constant_multiply_latency,
+                       pipelined_constant_multiply)
+from .fixed import name_unused, narrow
 
-__all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency",
+__all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency", "fabric_product",
+           "fabric_latency", "build_product", "product_latency",
            "square_latency", "rows_square", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
            "ECP5_DSP_LATENCY"]
 
@@ -498,3 +501,95 @@ def rows_square(a, target):
     for index, row in enumerate(_square_rows(a, plan.rows)):
         total = total + (row << index)
     return total[:2 * width]
+
+
+def fabric_latency(b_width):
+    """Enabled clock edges of :func:`fabric_product` with a ``b_width``-bit narrow operand:
+    one per level of its adder tree (the gated rows and the first level in the first)."""
+    return max(1, (b_width - 1).bit_length())
+
+
+def fabric_product(m, a, b, *, enable, name):
+    """``a * b`` as gated rows of ``a``, one per bit of ``b`` (the narrow operand, such as a
+    colour code), summed by a binary tree with a register after each level, under the clock
+    enable ``enable``: no DSP block on any target, one carry chain a column. Exact,
+    ``len(a) + len(b)`` bits, :func:`fabric_latency` edges after the operands."""
+    width = len(a) + len(b)
+    # An AND with the bit, not a multiplexer to 0, which Yosys would make a register's
+    # synchronous reset sharing a LUT with the clock enable.
+    rows = [(a & b[index].replicate(len(a))) << index for index in range(len(b))]
+    level = 0
+    while len(rows) > 1 or level == 0:
+        sums = [rows[i] + rows[i + 1] if i + 1 < len(rows) else rows[i]
+                for i in range(0, len(rows), 2)]
+        rows = []
+        for index, value in enumerate(sums):
+            reg = Signal(min(len(value), width), name=f"{name}_l{level}_{index}",
+                         reset_less=True)
+            with m.If(enable):
+                m.d.sync += reg.eq(narrow(value, len(reg)))
+            rows.append(reg)
+        level += 1
+    assert level == fabric_latency(len(b)), (level, len(b))
+    return narrow(rows[0], width)
+
+
+def product_latency(spec, pipeline):
+    """The latency :func:`build_product` gives the multiplication ``spec`` under the
+    :class:`~fxshade.model.config.Pipeline` ``pipeline``, without building it."""
+    mapping = pipeline.multiplier
+    if spec.variable and spec.fabric:
+        return fabric_latency(spec.b_width)
+    if not spec.variable and pipeline.split_adders:
+        return constant_multiply_latency(spec.constant)
+    if not spec.variable or mapping == "generic" or mapping in PLAIN_MAPPINGS:
+        return 0
+    if spec.square:
+        return square_latency(spec.a_width, mapping, pipeline.split_adders)
+    return multiplier_latency(spec.a_width, spec.b_width, mapping,
+                              split_adders=pipeline.split_adders)
+
+
+def build_product(m, spec, a, b=None, *, mapping, enable, behavioural=False, split_adders=False,
+                  name):
+    """The multiplication ``spec`` (a :class:`~fxshade.model.config.Multiplication`) of ``a``
+    and ``b`` (None for a product by the record's constant), built as the multiplier mapping
+    ``mapping`` calls for.
+
+    Returns
+    -------
+    value : Value
+        The exact unsigned product.
+    latency : int
+        Enabled clock edges from the operands to ``value``: 0 for a combinational product (a
+        constant's shifts and adds, fabric rows, an inferred product), else that of the DSP
+        multiplier, added to ``m`` as the submodule ``name`` under the clock enable ``enable``.
+    """
+    assert len(a) == spec.a_width, (name, len(a), spec)
+    if not spec.variable:
+        assert b is None, name
+        if split_adders:
+            return (pipelined_constant_multiply(m, a, spec.constant, enable=enable, name=name),
+                    constant_multiply_latency(spec.constant))
+        return constant_multiply(a, spec.constant), 0
+    assert len(b) == spec.b_width, (name, len(b), spec)
+    if spec.fabric:
+        return fabric_product(m, a, b, enable=enable, name=name), fabric_latency(len(b))
+    if mapping == "generic":
+        return a * b, 0
+    if mapping in PLAIN_MAPPINGS:
+        # ice40, xilinx: inferred products, squares by the target's plan.
+        return (rows_square(a, mapping) if spec.square else a * b), 0
+    if spec.square:
+        # One DSP block and fabric rows where the target's plan allows it.
+        multiplier = square_multiplier(len(a), target=mapping, behavioural=behavioural,
+                                       split_adders=split_adders)
+    else:
+        multiplier = Multiplier(len(a), len(b), target=mapping, behavioural=behavioural,
+                                split_adders=split_adders)
+    m.submodules[name] = multiplier
+    m.d.comb += [multiplier.en.eq(enable), multiplier.a.eq(a)]
+    if not isinstance(multiplier, Squarer):
+        m.d.comb += multiplier.b.eq(b)
+    return multiplier.p, multiplier.latency
+

@@ -31,10 +31,15 @@ def add_arguments(parser):
 
 
 def add_design_argument(parser):
+    from fxshade.hdl.lighting_units import LIGHTING_DESIGNS
     from fxshade.hdl.units import DESIGNS
-    parser.add_argument("--design", choices=DESIGNS, default=None,
+    from fxshade.sim.cli.lighting_options import add_lighting_arguments
+    parser.add_argument("--design", choices=DESIGNS + LIGHTING_DESIGNS, default=None,
                         help="the unit: the lobe (default), Lyon g = 8 or 32, Schlick or the "
-                             "exact pow, at the configuration's cos, n and output formats")
+                             "exact pow, at the configuration's cos, n and output formats; or "
+                             "the fragment-lighting unit (light) or one of its stages (rsqrt, "
+                             "dot, combine), with the lighting flags")
+    add_lighting_arguments(parser)
 
 
 def run(args):
@@ -66,7 +71,8 @@ def run(args):
           f"{sidecar['latency_cycles']} cycles{bound}")
     if args.testbench or args.fusesoc:
         from fxshade.sim.verify.kit import write_kit
-        for line in write_kit(unit, sidecar, args.output, testbench=args.testbench,
-                              fusesoc=args.fusesoc, count=args.tb_count, seed=args.tb_seed):
+        for line in write_kit(unit, sidecar, args.output, verilog_text=verilog_text,
+                              testbench=args.testbench, fusesoc=args.fusesoc,
+                              count=args.tb_count, seed=args.tb_seed):
             print(line)
     return 0
