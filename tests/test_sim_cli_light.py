@@ -106,3 +106,16 @@ def test_lighting_flags_are_checked(capsys, tmp_path):
                           "--rsqrt-steps", "12,22", "-o", str(tmp_path / "r.v"))
     assert status == 0
     assert json.loads((tmp_path / "r.json").read_text())["config"]["steps"] == [12, 22]
+
+
+def test_design_writes_a_configuration_that_meets_its_bound(capsys, tmp_path):
+    path = tmp_path / "light16.json"
+    status, out, _ = _run(capsys, "design", "--design", "light", "--n-max", "16",
+                          "--fragments", "20000", "-o", str(path))
+    assert status == 0 and "DSP" in out
+    config = LightingConfig.from_dict(json.loads(path.read_text()))
+    assert config.n_max == 16
+    # The written configuration is accepted by the other commands and stays faithful.
+    status, out, _ = _run(capsys, "error", "--design", "light", "--config", str(path),
+                          "--count", "20000", "--json")
+    assert status == 0 and json.loads(out)["error"]["faithful"]

@@ -66,6 +66,8 @@ def add_arguments(parser):
                         help="write the configuration (not with --table); missing folders "
                              "are created")
     add_pipeline_arguments(parser)
+    from fxshade.sim.cli.design_light import add_light_arguments
+    add_light_arguments(parser)
 
 def _dsp_widths_text():
     """``ecp5 18x18 (MULT18X18D), ...``, from the target descriptions."""
@@ -239,6 +241,9 @@ def _print_table(rows):
 
 
 def run(args):
+    if args.design == "light":
+        from fxshade.sim.cli.design_light import run_light
+        return run_light(args)
     if args.table:
         if args.output:
             raise ValueError("-o writes one configuration; it does not go with --table")
