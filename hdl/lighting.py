@@ -115,10 +115,10 @@ def _specs(inventory):
 # The rsqrt.
 
 def rsqrt_latency(config, pipeline):
-    """Columns of :func:`rsqrt_datapath`: the reduction, the table and per step three groups
-    of products and the new ``y``."""
+    """Columns of :func:`rsqrt_datapath`: the reduction, the table's read and its output
+    register, and per step three groups of products, ``h`` and the new ``y``."""
     specs = _specs(config.multiplications())
-    columns = 2
+    columns = 3
     for step in range(len(config.steps)):
         columns += sum(group_latency([specs[f"rsqrt{step}_{part}"]], pipeline)
                        for part in ("square", "m", "h")) + 2
@@ -159,7 +159,9 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
     if index_shift:
         name_unused(m, live["m"][:index_shift], "rsqrt_index")
     live = pipe.register(live, "rsqrt_seed")
-    live["y"] = port.data
+    # The block RAM's output, unregistered, takes 5.6 ns from the clock (nextpnr, ECP5): a
+    # column of its own before the first product.
+    live = pipe.register({**live, "y": port.data}, "rsqrt_seed_out")
     y_frac = config.table_frac
     for step, frac in enumerate(config.steps):
         name = f"rsqrt{step}"
