@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Rounding", "FixedFormat", "requantize", "check_codes", "check_range",
+__all__ = ["Rounding", "FixedFormat", "requantize", "check_codes", "check_range", "check_int",
            "MAX_WORD_BITS", "MAX_CODE_BITS"]
 
 
@@ -41,6 +41,18 @@ class Rounding(enum.Enum):
         except ValueError:
             allowed = ", ".join(repr(m.value) for m in cls)
             raise ValueError(f"{name} must be one of {allowed}, not {value!r}") from None
+
+
+def check_int(value, name, low, high=None, *, numpy_ints=False):
+    """``value`` as an int, checked to lie in ``[low, high]`` (``high`` None: no upper
+    bound); ``numpy_ints`` also accepts NumPy integer scalars. Raises ValueError naming
+    ``name`` and the range."""
+    kinds = (int, np.integer) if numpy_ints else int
+    if isinstance(value, bool) or not isinstance(value, kinds) or value < low or \
+            (high is not None and value > high):
+        bound = f"in [{low}, {high}]" if high is not None else f">= {low}"
+        raise ValueError(f"{name} must be an int {bound}, not {value!r}")
+    return int(value)
 
 
 def requantize(codes, from_frac, to_frac, rounding, *, out=None):

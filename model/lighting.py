@@ -36,7 +36,7 @@ import numpy as np
 
 from .config import DatapathConfig, Pipeline
 from .datapath import evaluate as lobe_evaluate
-from .fixed import FixedFormat, check_codes
+from .fixed import FixedFormat, check_codes, check_int
 from .reference import lyon
 from .rsqrt import RsqrtConfig, reduce, rsqrt_steps
 
@@ -57,12 +57,6 @@ DIRECTION_LENGTH_MAX = 1.25
 NORMALIZATIONS = ("none", "seed", "blinn", "corrected")
 
 _AXES = ("x", "y", "z")
-
-
-def _int(value, name, low, high):
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ValueError(f"{name} must be an int in [{low}, {high}], not {value!r}")
-    return value
 
 
 #: The parameters of the rsqrt and lobe configurations that a LightingConfig sets from its own
@@ -145,21 +139,21 @@ class LightingConfig:
                              f"not {self.rsqrt_steps!r}")
         object.__setattr__(self, "rsqrt_steps", tuple(self.rsqrt_steps))
         for index, frac in enumerate(self.rsqrt_steps):
-            _int(frac, f"rsqrt_steps[{index}]", 2, 30)
+            check_int(frac, f"rsqrt_steps[{index}]", 2, 30)
         if self.normalization not in NORMALIZATIONS:
             raise ValueError(f"normalization must be one of {', '.join(NORMALIZATIONS)}, not "
                              f"{self.normalization!r}")
-        _int(self.normal_frac, "normal_frac", 6, 20)
-        _int(self.direction_frac, "direction_frac", 6, 20)
-        _int(self.colour_bits, "colour_bits", 4, 12)
-        _int(self.n_max, "n_max", 1, 1000)
-        _int(self.lights, "lights", 1, 8)
-        _int(self.dot_frac, "dot_frac", 8, 30)
-        _int(self.cos_frac, "cos_frac", 8, 30)
-        _int(self.table_bits, "table_bits", 2, 12)
-        _int(self.table_frac, "table_frac", 2, 30)
-        _int(self.lobe_internal_frac, "lobe_internal_frac", 8, 40)
-        _int(self.lobe_out_frac, "lobe_out_frac", 4, 30)
+        check_int(self.normal_frac, "normal_frac", 6, 20)
+        check_int(self.direction_frac, "direction_frac", 6, 20)
+        check_int(self.colour_bits, "colour_bits", 4, 12)
+        check_int(self.n_max, "n_max", 1, 1000)
+        check_int(self.lights, "lights", 1, 8)
+        check_int(self.dot_frac, "dot_frac", 8, 30)
+        check_int(self.cos_frac, "cos_frac", 8, 30)
+        check_int(self.table_bits, "table_bits", 2, 12)
+        check_int(self.table_frac, "table_frac", 2, 30)
+        check_int(self.lobe_internal_frac, "lobe_internal_frac", 8, 40)
+        check_int(self.lobe_out_frac, "lobe_out_frac", 4, 30)
         for name in ("length_min", "length_max"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or \

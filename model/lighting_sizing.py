@@ -68,6 +68,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from .datapath import _recip_split
+from .fixed import check_int
 from .fragments import corner_fragments, random_fragments, stress_fragments
 from .lighting import CHANNELS, LightingConfig, check_fragments, lighting_accumulators, \
     lighting_reference, round_accumulators
@@ -543,11 +544,7 @@ def _descend(space, measure, values, names, bound):
 
 
 def _check_int(value, name, low, high=None):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low or \
-            (high is not None and value > high):
-        bound = f"in [{low}, {high}]" if high is not None else f">= {low}"
-        raise ValueError(f"{name} must be an int {bound}, not {value!r}")
-    return int(value)
+    return check_int(value, name, low, high, numpy_ints=True)
 
 
 def _search(space, measure, counts, bound):

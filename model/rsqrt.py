@@ -31,15 +31,9 @@ from functools import cached_property
 
 import numpy as np
 
-from .fixed import FixedFormat, check_codes
+from .fixed import FixedFormat, check_codes, check_int
 
 __all__ = ["RsqrtConfig", "rsqrt_evaluate", "rsqrt_reference"]
-
-
-def _int(value, name, low, high):
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ValueError(f"{name} must be an int in [{low}, {high}], not {value!r}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -94,13 +88,13 @@ class RsqrtConfig:
         if self.x_min_code > self.x_max_code:
             raise ValueError(f"[x_min, x_max] = [{self.x_min}, {self.x_max}] holds no code of "
                              f"the x format {self.x}")
-        _int(self.table_bits, "table_bits", 2, 12)
-        _int(self.table_frac, "table_frac", 2, 30)
+        check_int(self.table_bits, "table_bits", 2, 12)
+        check_int(self.table_frac, "table_frac", 2, 30)
         if not isinstance(self.steps, tuple) or len(self.steps) > 3:
             raise ValueError(f"steps must be a tuple of at most 3 fraction-bit counts, not "
                              f"{self.steps!r}")
         for index, frac in enumerate(self.steps):
-            _int(frac, f"steps[{index}]", 2, 30)
+            check_int(frac, f"steps[{index}]", 2, 30)
         if self.table_bits > self.m_frac + 1:
             raise ValueError(f"table_bits must be at most {self.m_frac + 1} (the bits of m for "
                              f"the x format {self.x}), not {self.table_bits}")
