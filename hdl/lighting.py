@@ -15,7 +15,7 @@ colour products are fabric rows on every target. The pipeline must have
 ``registers="every"``: a register column follows every group of products.
 """
 
-from amaranth.hdl import C, Cat, Module, Mux, unsigned
+from amaranth.hdl import Array, C, Cat, Module, Mux, Signal, unsigned
 from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -202,7 +202,7 @@ def dot_latency(config):
     """Columns of :func:`dots_datapath`: the products and the sums."""
     specs = _specs(config.multiplications())
     group = [specs[f"normal_square_{axis}"] for axis in _AXES]
-    for light in range(config.lights):
+    for light in range(config.lanes):
         group += [specs[f"dot_{v}{light}{axis}"] for v in "lh" for axis in _AXES]
     return group_latency(group, config.pipeline) + 3
 
@@ -257,10 +257,12 @@ def combine_latency(config):
     division with the saturation."""
     specs = _specs(config.multiplications())
     first = [specs[f"ka{c}"] for c in CHANNELS] + \
-        [specs[f"{k}{light}{c}"] for k in ("kd", "ks") for light in range(config.lights)
+        [specs[f"{k}{light}{c}"] for k in ("kd", "ks") for light in range(config.lanes)
          for c in CHANNELS]
-    second = [specs[f"lc{light}{c}"] for light in range(config.lights) for c in CHANNELS]
-    sum_levels = config.lights.bit_length()  # ceil(log2(lights + 1))
+    second = [specs[f"lc{light}{c}"] for light in range(config.lanes) for c in CHANNELS]
+    # The sum: a tree over the lanes, ceil(log2(lanes + 1)) levels, or the accumulation of the
+    # lights in turn, one column.
+    sum_levels = 1 if config.clocks_per_fragment > 1 else config.lanes.bit_length()
     return (group_latency(first, config.pipeline) + 1 + group_latency(second, config.pipeline) +
             sum_levels + 3)
 
@@ -269,9 +271,11 @@ def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
     """The output codes ``{r, g, b}`` on ``pipe`` (:func:`fxshade.model.lighting.combine`).
 
     ``colours`` is ``{field: Value}`` of the colour fields (``ka* kd* ks* la* lc{i}*``);
-    ``diffuse`` and ``specular`` the lists, one per light, of the gated ``D`` and ``S``
+    ``diffuse`` and ``specular`` the lists, one per lane, of the gated ``D`` and ``S``
     codes. Returns ``{"r", "g", "b"}``: registers of the last column, unsigned
-    ``colour_bits`` wide.
+    ``colour_bits`` wide. With lights multiplexed on one lane, the lights of a fragment
+    arrive as ``lights`` consecutive valid samples, and only the last leaves the pipe valid
+    (:func:`_accumulate_lights`).
     """
     specs = _specs(config.multiplications())
     pipeline = config.pipeline
@@ -281,8 +285,9 @@ def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
         for light, (d, s) in enumerate(zip(diffuse, specular)):
             requests[f"kd{light}{c}"] = (specs[f"kd{light}{c}"], d, colours[f"kd{c}"])
             requests[f"ks{light}{c}"] = (specs[f"ks{light}{c}"], s, colours[f"ks{c}"])
+    lanes = len(diffuse)
     light_colours = {f"lc{light}{c}": colours[f"lc{light}{c}"]
-                     for light in range(config.lights) for c in CHANNELS}
+                     for light in range(lanes) for c in CHANNELS}
     live = products(m, pipe, {**(live or {}), **light_colours}, requests, pipeline,
                     name="combine_terms")
     f = config.combine_frac
@@ -290,20 +295,24 @@ def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
     fs = f - config.specular_format.frac_bits
     terms = {}
     for c in CHANNELS:
-        for light in range(config.lights):
+        for light in range(lanes):
             terms[f"term{light}{c}"] = narrow((live.pop(f"kd{light}{c}") << fd) +
                                               (live.pop(f"ks{light}{c}") << fs),
                                               config.term_bits)
     live = pipe.register({**live, **terms}, "combine_term")
     requests = {f"lt{light}{c}": (specs[f"lc{light}{c}"], live.pop(f"term{light}{c}"),
                                   live.pop(f"lc{light}{c}"))
-                for c in CHANNELS for light in range(config.lights)}
+                for c in CHANNELS for light in range(lanes)}
     live = products(m, pipe, live, requests, pipeline, name="combine_light")
     # A = ka la 2**F + sum of the lights' terms: a binary tree, a register column a level.
     width = config.accumulator_bits
-    addends = {c: [live.pop(f"ka{c}") << f] + [live.pop(f"lt{light}{c}")
-                                                for light in range(config.lights)]
-               for c in CHANNELS}
+    if config.clocks_per_fragment > 1:
+        live = _accumulate_lights(m, pipe, config, live)
+        addends = {c: [live.pop(f"acc{c}")] for c in CHANNELS}
+    else:
+        addends = {c: [live.pop(f"ka{c}") << f] + [live.pop(f"lt{light}{c}")
+                                                    for light in range(lanes)]
+                   for c in CHANNELS}
     level = 0
     while any(len(values) > 1 for values in addends.values()):
         summed = {}
@@ -336,14 +345,41 @@ def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
     return {c: registered.pop(c) for c in CHANNELS}, registered
 
 
+def _accumulate_lights(m, pipe, config, live):
+    """One column that sums the terms of the lights of a fragment, which arrive in turn:
+    ``A = ka la 2**F + sum_i lt_i``, from the ``ka{c}`` and ``lt0{c}`` of ``live``.
+
+    The issuer sends the ``lights`` samples of a fragment on consecutive enabled clocks, so
+    the samples that reach this column are whole groups in order: a counter of the valid
+    samples tells the first of a group (which starts the sum) from the others (which add to
+    the column's own register), and the column's valid bit is that of the last sample alone.
+    """
+    count = config.lights
+    index = Signal(range(count), name="combine_light_index")
+    with m.If(pipe.enable & pipe.valid):
+        m.d.sync += index.eq(Mux(index == count - 1, 0, index + 1))
+    width = config.accumulator_bits
+    f = config.combine_frac
+    held = {c: Signal(width, name=f"combine_acc_held_{c}") for c in CHANNELS}
+    sums = {f"acc{c}": narrow(Mux(index == 0, live.pop(f"ka{c}") << f, held[c]) +
+                              live.pop(f"lt0{c}"), width) for c in CHANNELS}
+    live = pipe.register({**live, **sums, "acc_last": index == count - 1}, "combine_acc")
+    m.d.comb += [held[c].eq(live[f"acc{c}"]) for c in CHANNELS]
+    pipe.valid = pipe.valid & live.pop("acc_last")
+    return live
+
+
 # The lighting unit.
 
 def lighting_latency(config):
-    """Clock edges from the acceptance of a fragment to its colour, without stalls."""
+    """Clock edges from the acceptance of a fragment to its colour, without stalls. With the
+    lights multiplexed, the issuer's register and the ``lights - 1`` clocks before the last
+    light enters come first."""
     specs = _specs(config.multiplications())
     scale = group_latency([specs["scale_l0"], specs["scale_h0"]], config.pipeline)
-    return (dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 2 + scale + 1 +
-            lobe_latency(config.lobe) + combine_latency(config))
+    issue = config.clocks_per_fragment if config.clocks_per_fragment > 1 else 0
+    return (issue + dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 2 +
+            scale + 1 + lobe_latency(config.lobe) + combine_latency(config))
 
 
 def _stream_signature(formats):
@@ -412,15 +448,52 @@ class LightingUnit(_StageComponent):
         return lighting_latency(self._config)
 
     def elaborate(self, platform):
-        return self._build(self._datapath)
+        inputs, _ = lighting_fields(self._config)
+        if self._config.clocks_per_fragment == 1:
+            payload = self.input.payload
+            return self._build(lambda m, pipe: self._datapath(
+                m, pipe, {name: getattr(payload, name) for name in inputs}))
+        return self._build_multiplexed(inputs)
 
-    def _datapath(self, m, pipe):
+    def _build_multiplexed(self, inputs):
+        """The lights in turn on one lane: an issuer register takes a fragment, and sends
+        light ``k``'s vectors and colour as light 0 of a one-lane pipeline on ``lights``
+        consecutive enabled clocks; the next fragment is taken on the clock of the last."""
+        m = Module()
+        count = self._config.lights
+        hold = Signal(self.input.payload.shape(), name="issue_hold", reset_less=True)
+        busy = Signal(name="issue_busy")
+        index = Signal(range(count), name="issue_index")
+        last = index == count - 1
+        pipe_ready = Signal(name="issue_pipe_ready")  # the pipeline's clock enable
+        m.d.comb += self.input.ready.eq(pipe_ready & (~busy | last))
+        with m.If(pipe_ready):
+            with m.If(busy):
+                m.d.sync += index.eq(Mux(last, 0, index + 1))
+                with m.If(last):
+                    m.d.sync += busy.eq(0)
+            with m.If(self.input.valid & self.input.ready):
+                m.d.sync += [hold.eq(self.input.payload), busy.eq(1), index.eq(0)]
+        values = {}
+        for name in inputs:
+            if name.startswith(("l0", "h0", "lc0")):
+                prefix = name[:2] if name.startswith("lc") else name[:1]
+                axis = name[len(prefix) + 1:]
+                choices = Array(getattr(hold, f"{prefix}{light}{axis}") for light in range(count))
+                values[name] = choices[index]
+            elif not name.startswith(("l", "h")) or name.startswith("la"):
+                values[name] = getattr(hold, name)
+        pipe = build_stream(m, lambda pipe: self._datapath(m, pipe, values),
+                            registered_stall=self._config.pipeline.registered_stall,
+                            in_valid=busy, in_ready=pipe_ready, out_valid=self.output.valid,
+                            out_ready=self.output.ready, out_payload=self.output.payload)
+        assert pipe.columns + count == self.latency, (pipe.columns, count, self.latency)
+        return m
+
+    def _datapath(self, m, pipe, values):
         config = self._config
         behavioural = self._behavioural_dsp
-        payload = self.input.payload
-        inputs, _ = lighting_fields(config)
-        values = {name: getattr(payload, name) for name in inputs}
-        vectors = [f"{v}{light}" for light in range(config.lights) for v in "lh"]
+        vectors = [f"{v}{light}" for light in range(config.lanes) for v in "lh"]
         colours = {name: value for name, value in values.items()
                    if name.startswith(("ka", "kd", "ks", "la", "lc"))}
         pipe.carry = {**colours, "n": values["n"]}
@@ -459,7 +532,7 @@ class LightingUnit(_StageComponent):
         shift = magnitude_fmt.frac_bits + rsqrt.y_format.frac_bits - config.cos_frac
         cos_fmt = config.cos_format
         rounded = {}
-        for light in range(config.lights):
+        for light in range(config.lanes):
             for v in "lh":
                 vector = f"{v}{light}"
                 value = _round_shift(m, live.pop(f"scaled_{vector}"), shift,
@@ -476,7 +549,7 @@ class LightingUnit(_StageComponent):
                         gate, narrow(value, config.diffuse_format.word_bits), 0)
         live = pipe.register({**live, **rounded}, "scale_round")
         lanes = [{"cos": live.pop(f"cos{light}").as_signed(), "gate": live.pop(f"gate{light}"),
-                  "diffuse": live.pop(f"diffuse{light}")} for light in range(config.lights)]
+                  "diffuse": live.pop(f"diffuse{light}")} for light in range(config.lanes)]
         assert not live, sorted(live)
         # The lobes: lane 0 on the main pipe with the material and every lane's diffuse term
         # and gate carried; the other lanes on forks of it, in the same columns.
@@ -492,7 +565,7 @@ class LightingUnit(_StageComponent):
         pipe.join(forks[1:])
         carried = pipe.carry
         pipe.carry = {}
-        diffuse = [carried.pop(f"diffuse{light}") for light in range(config.lights)]
+        diffuse = [carried.pop(f"diffuse{light}") for light in range(config.lanes)]
         gated = [Mux(carried.pop(f"gate{light}"), s, 0) for light, s in enumerate(specular)]
         out, rest = combine_datapath(m, pipe, config, carried, diffuse, gated)
         assert not rest, sorted(rest)
@@ -560,7 +633,9 @@ class CombineUnit(_StageComponent):
     in, ``{r, g, b}`` out, at the formats of a :class:`LightingConfig`."""
 
     def __init__(self, config=None):
-        self._config = LightingConfig() if config is None else config
+        # The stage alone takes every light's terms at once: the parallel form.
+        self._config = (LightingConfig() if config is None else config).replace(
+            light_mode="parallel")
         super().__init__(combine_fields(self._config), lighting_fields(self._config)[1],
                          registered_stall=self._config.pipeline.registered_stall)
 

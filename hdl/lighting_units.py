@@ -53,7 +53,9 @@ class Light(_NoExhaustive, Unit):
     @property
     def description(self):
         c = self._config
-        return (f"fragment-lighting unit, {c.lights} light(s), {c.colour_bits}-bit colour, "
+        lanes = "" if c.lights == 1 else \
+            (" in parallel lanes" if c.lanes > 1 else " multiplexed on one lane")
+        return (f"fragment-lighting unit, {c.lights} light(s){lanes}, {c.colour_bits}-bit colour, "
                 f"rsqrt by a 2^{c.table_bits} table and {len(c.rsqrt_steps)} Newton step(s)")
 
     @property
@@ -68,6 +70,10 @@ class Light(_NoExhaustive, Unit):
     def latency(self):
         from .lighting import lighting_latency
         return lighting_latency(self._config)
+
+    @property
+    def samples_per_clock(self):
+        return 1 / self._config.clocks_per_fragment
 
     @property
     def simulatable(self):
@@ -246,6 +252,11 @@ class Combine(_NoExhaustive, Unit):
     kind = "combine"
     config_type = LightingConfig
     name = "fxshade_combine"
+
+    def __init__(self, config=None):
+        super().__init__(config)
+        # The stage alone takes every light's terms at once: the parallel form.
+        self._config = self._config.replace(light_mode="parallel")
 
     @property
     def description(self):

@@ -40,7 +40,7 @@ from .fixed import FixedFormat, check_codes, check_int
 from .reference import lyon
 from .rsqrt import RsqrtConfig, reduce, rsqrt_steps
 
-__all__ = ["CHANNELS", "DIRECTION_LENGTH_MAX", "NORMALIZATIONS", "LightingConfig",
+__all__ = ["CHANNELS", "DIRECTION_LENGTH_MAX", "LIGHT_MODES", "NORMALIZATIONS", "LightingConfig",
            "lighting_fields", "check_fragments", "lighting_evaluate", "lighting_accumulators",
            "round_accumulators", "lighting_reference", "lighting_error_lsb"]
 
@@ -52,6 +52,10 @@ CHANNELS = ("r", "g", "b")
 #: quantization. It keeps ``|N.L| 2**-e < 2**1/2 * 1.25 < 2`` in the one integer bit of
 #: :attr:`LightingConfig.dot_magnitude_format`, and the scaled dot products below 2.
 DIRECTION_LENGTH_MAX = 1.25
+
+#: How the lights share the datapath: ``parallel`` (a lane per light, one fragment per clock)
+#: or ``multiplexed`` (one lane, the lights in turn: one fragment per ``lights`` clocks).
+LIGHT_MODES = ("parallel", "multiplexed")
 
 #: The lobe normalizations the unit offers (:class:`~fxshade.model.config.NormKind` presets).
 NORMALIZATIONS = ("none", "seed", "blinn", "corrected")
@@ -95,7 +99,12 @@ class LightingConfig:
     n_max : int
         The largest shininess, 1 to 1000 (integer exponents; GL's range is 0 to 128).
     lights : int
-        Directional lights, 1 to 8, each a parallel lane.
+        Directional lights, 1 to 8.
+    light_mode : str
+        ``parallel``: one lane (dot products, scalings, lobe) per light, one fragment per
+        clock. ``multiplexed``: one lane that takes the lights in turn and accumulates their
+        terms, one fragment per ``lights`` clocks, with a light's share of the multipliers.
+        The outputs are the same (the accumulation is exact).
     dot_frac : int
         Fraction bits kept of the dot products' magnitudes before the rsqrt scaling, 8 to 30.
     cos_frac : int
@@ -123,6 +132,7 @@ class LightingConfig:
     colour_bits: int = 8
     n_max: int = 128
     lights: int = 1
+    light_mode: str = "parallel"
     dot_frac: int = 17
     cos_frac: int = 18
     table_bits: int = 10
@@ -143,6 +153,9 @@ class LightingConfig:
         if self.normalization not in NORMALIZATIONS:
             raise ValueError(f"normalization must be one of {', '.join(NORMALIZATIONS)}, not "
                              f"{self.normalization!r}")
+        if self.light_mode not in LIGHT_MODES:
+            raise ValueError(f"light_mode must be one of {', '.join(LIGHT_MODES)}, not "
+                             f"{self.light_mode!r}")
         check_int(self.normal_frac, "normal_frac", 6, 20)
         check_int(self.direction_frac, "direction_frac", 6, 20)
         check_int(self.colour_bits, "colour_bits", 4, 12)
@@ -182,6 +195,19 @@ class LightingConfig:
         if self.accumulator_bits > 62:
             raise ValueError(f"the colour accumulator needs {self.accumulator_bits} bits; at most "
                              f"62 are supported (fewer lights, colour bits or fraction bits)")
+
+    # The lanes.
+
+    @property
+    def lanes(self):
+        """Lanes of the datapath: one per light in ``parallel`` mode, else one."""
+        return self.lights if self.light_mode == "parallel" else 1
+
+    @property
+    def clocks_per_fragment(self):
+        """Clocks the unit takes per fragment at full rate: 1, or ``lights`` when
+        multiplexed."""
+        return self.lights // self.lanes
 
     # Formats of the ports.
 
@@ -300,8 +326,9 @@ class LightingConfig:
         """Every multiplication of the datapath, as :class:`~fxshade.model.config.Multiplication`
         records: the one inventory that the RTL builds and sizing prices.
 
-        ``normal_square_{x,y,z}`` (the magnitudes of N's components squared); per light ``i``
-        the magnitude products ``dot_l{i}{x,y,z}`` and ``dot_h{i}{x,y,z}``; the rsqrt's steps,
+        ``normal_square_{x,y,z}`` (the magnitudes of N's components squared); per lane ``i``
+        (:attr:`lanes`: a light each, or one lane for every light) the magnitude products
+        ``dot_l{i}{x,y,z}`` and ``dot_h{i}{x,y,z}``; the rsqrt's steps,
         ``rsqrt{k}_square`` (``y**2``), ``rsqrt{k}_m`` (``m y**2``) and ``rsqrt{k}_h``
         (``y h``); ``scale_l{i}``, ``scale_h{i}`` (``|d|' y``); the lobe's own, prefixed
         ``lobe{i}_``; the colour products, in the fabric: ``ka{c}`` (``ka la``), ``kd{i}{c}``,
@@ -312,7 +339,7 @@ class LightingConfig:
         direction = self.direction_format.word_bits
         result = [Multiplication(f"normal_square_{axis}", normal, normal, square=True)
                   for axis in _AXES]
-        for light in range(self.lights):
+        for light in range(self.lanes):
             for vector in "lh":
                 result += [Multiplication(f"dot_{vector}{light}{axis}", normal, direction)
                            for axis in _AXES]
@@ -322,13 +349,13 @@ class LightingConfig:
         y_width = rsqrt.y_format.word_bits
         colour = self.colour_bits
         term = self.term_bits
-        for light in range(self.lights):
+        for light in range(self.lanes):
             result += [Multiplication(f"scale_{vector}{light}", magnitude, y_width)
                        for vector in "lh"]
             result += [replace(mul, name=f"lobe{light}_{mul.name}")
                        for mul in self.lobe.multiplications()]
         result += [Multiplication(f"ka{c}", colour, colour, fabric=True) for c in CHANNELS]
-        for light in range(self.lights):
+        for light in range(self.lanes):
             result += [Multiplication(f"kd{light}{c}", self.diffuse_format.word_bits, colour,
                                       fabric=True) for c in CHANNELS]
             result += [Multiplication(f"ks{light}{c}", self.specular_format.word_bits, colour,

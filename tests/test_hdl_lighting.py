@@ -26,6 +26,10 @@ CONFIGS = {
                                 pipeline=Pipeline(registered_stall=True)),
     "ecp5": LightingConfig(pipeline=Pipeline(multiplier="ecp5", split_adders=True,
                                              registered_stall=True)),
+    "multiplexed": LightingConfig(lights=3, light_mode="multiplexed"),
+    "multiplexed_ecp5": LightingConfig(lights=2, light_mode="multiplexed",
+                                       pipeline=Pipeline(multiplier="ecp5", split_adders=True,
+                                                         registered_stall=True)),
 }
 
 
@@ -72,12 +76,46 @@ def test_rsqrt_stage_over_every_code_of_a_small_format():
     _check_stream(unit, inputs)
 
 
-@pytest.mark.parametrize("name", ["default", "three_lights", "ecp5"])
+@pytest.mark.parametrize("name", ["default", "three_lights", "ecp5", "multiplexed",
+                                  "multiplexed_ecp5"])
 def test_latency_is_the_columns_built(name):
     # The component asserts that its columns equal the latency while it elaborates.
     component = LightingUnit(CONFIGS[name], behavioural_dsp=True)
     Fragment.get(component, None)
     assert component.latency == Light(CONFIGS[name]).latency
+
+
+@pytest.mark.parametrize("registered_stall", [False, True])
+def test_multiplexed_lights_take_one_fragment_per_light_clocks(registered_stall):
+    config = LightingConfig(lights=4, light_mode="multiplexed",
+                            pipeline=Pipeline(registered_stall=registered_stall))
+    unit = Light(config)
+    assert unit.samples_per_clock == 1 / 4 and config.clocks_per_fragment == 4
+    inputs = unit.random_inputs(12, seed=2)
+    record = run_stream(unit, inputs)
+    assert record.protocol_errors == [] and record.stalls == []
+    # Offered every clock, taken every fourth; delivered at the same rate after the latency.
+    assert np.diff(record.accepted).tolist() == [4] * 11
+    assert np.diff(record.delivered).tolist() == [4] * 11
+    assert set(record.latencies) == {unit.latency}
+    for c, codes in unit.evaluate(inputs).items():
+        np.testing.assert_array_equal(record.outputs[c], codes)
+
+
+def test_multiplexed_lights_share_one_lane_of_multipliers():
+    parallel = LightingConfig(lights=3)
+    multiplexed = parallel.replace(light_mode="multiplexed")
+    assert (parallel.lanes, multiplexed.lanes) == (3, 1)
+    names = {mul.name for mul in multiplexed.multiplications()}
+    assert "dot_l0x" in names and "lobe0_mul_square1" in names
+    assert not any(name.startswith(("dot_l1", "lobe1_", "lc1", "scale_h2")) for name in names)
+    single = {mul.name for mul in LightingConfig().multiplications()}
+    assert names == single
+    text = rtlil_text(Light(multiplexed))
+    assert not re.search(r"lobe1_", text)
+    with pytest.raises(ValueError, match="light_mode must be one of parallel, multiplexed"):
+        LightingConfig(light_mode="serial")
+    assert LightingConfig.from_dict(multiplexed.to_dict()) == multiplexed
 
 
 def test_dsp_blocks_are_those_of_the_inventory():

@@ -119,3 +119,20 @@ def test_design_writes_a_configuration_that_meets_its_bound(capsys, tmp_path):
     status, out, _ = _run(capsys, "error", "--design", "light", "--config", str(path),
                           "--count", "20000", "--json")
     assert status == 0 and json.loads(out)["error"]["faithful"]
+
+
+def test_cosim_of_multiplexed_lights_passes_in_verilator(capsys, tmp_path):
+    """Three lights on one lane under a registered stall, gaps and backpressure: the Verilated
+    unit equals the model, with the declared latency, and its sidecar says a third of a
+    fragment per clock."""
+    flags = ["--design", "light", "--lights", "3", "--light-mode", "multiplexed",
+             "--registered-stall"]
+    status, out, err = _run(capsys, "cosim", *flags, "--count", "30000", "--backpressure",
+                            "0.2", "--gaps", "0.2")
+    assert status == 0, err
+    assert "mismatches: 0" in out and "PASS" in out
+    status, _, err = _run(capsys, "verilog", *flags, "-o", str(tmp_path / "light.v"))
+    assert status == 0, err
+    sidecar = json.loads((tmp_path / "light.json").read_text())
+    assert sidecar["samples_per_clock"] == 1 / 3
+    assert sidecar["config"]["light_mode"] == "multiplexed"

@@ -7,13 +7,14 @@ bits of ``N^.H`` (the lobe's cos), ``--internal-frac`` those of the lobe's squar
 apply to every stage. ``--config`` takes a lighting configuration JSON or a lighting sidecar.
 """
 
-from fxshade.model.lighting import LightingConfig
+from fxshade.model.lighting import LIGHT_MODES, LightingConfig
 
 __all__ = ["add_lighting_arguments", "lighting_config_from_args", "lighting_unit_from_args",
            "LIGHTING_FLAGS"]
 
 #: The lighting flags and the configuration fields they set.
-LIGHTING_FLAGS = {"lights": "lights", "colour_bits": "colour_bits", "n_max": "n_max",
+LIGHTING_FLAGS = {"lights": "lights", "light_mode": "light_mode", "colour_bits": "colour_bits",
+                  "n_max": "n_max",
                   "normal_frac": "normal_frac", "direction_frac": "direction_frac",
                   "length_min": "length_min", "length_max": "length_max",
                   "dot_frac": "dot_frac", "table_bits": "table_bits",
@@ -28,8 +29,12 @@ def add_lighting_arguments(parser):
     group = parser.add_argument_group(
         "lighting unit (with --design light, rsqrt, dot or combine; --cos-frac, "
         "--internal-frac, --out-frac and --norm set the lobe inside it)")
-    group.add_argument("--lights", type=int, metavar="K", help="directional lights, 1 to 8, "
-                       "one parallel lane each (default 1)")
+    group.add_argument("--lights", type=int, metavar="K", help="directional lights, 1 to 8 "
+                       "(default 1)")
+    group.add_argument("--light-mode", choices=LIGHT_MODES,
+                       help="parallel: a lane per light, one fragment per clock; multiplexed: "
+                            "one lane for the lights in turn, one fragment per K clocks "
+                            "(default parallel)")
     group.add_argument("--colour-bits", type=int, metavar="B",
                        help="bits of every colour code, 4 to 12 (default 8)")
     group.add_argument("--n-max", type=int, metavar="N",

@@ -97,7 +97,8 @@ def run_stream(unit, inputs, *, seed=0, gaps=0.0, backpressure=0.0, behavioural_
     dut = component if component is not None else unit.component(behavioural_dsp=behavioural_dsp)
     latency = unit.latency
     if max_cycles is None:
-        max_cycles = int(count * 4 / ((1 - gaps) * (1 - backpressure))) + 4 * latency + 50
+        max_cycles = int(count * 4 / (unit.samples_per_clock * (1 - gaps) * (1 - backpressure))
+                         ) + 4 * latency + 50
     rng = random.Random(seed)
     record = StreamRecord()
     got = []
