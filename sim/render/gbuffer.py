@@ -9,7 +9,10 @@ whose length the unit does not accept.
 
 import functools
 import hashlib
+import os
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -17,7 +20,7 @@ from .meshes import sphere_mesh, terrain_mesh, torus_mesh
 from .raster import fit_to_screen, rasterize
 
 __all__ = ["GBuffer", "NormalCodes", "BUILTIN_SCENES", "check_size", "mesh_gbuffer",
-           "scene_gbuffer", "obj_gbuffer", "normal_codes"]
+           "scene_gbuffer", "obj_gbuffer", "geometry_gbuffer", "normal_codes"]
 
 #: The scenes built in, by name.
 BUILTIN_SCENES = {"sphere": sphere_mesh, "torus": torus_mesh, "terrain": terrain_mesh}
@@ -70,10 +73,59 @@ def mesh_gbuffer(mesh, size):
     return GBuffer(normals, mask)
 
 
+@functools.lru_cache(maxsize=1)
+def _geometry_hash():
+    """A hash of the source that a G-buffer depends on (this module, the meshes, the OBJ
+    reader and the rasterizer), so that a disk-cached G-buffer never outlives its code."""
+    digest = hashlib.sha256()
+    for name in ("gbuffer.py", "meshes.py", "obj.py", "raster.py"):
+        digest.update((Path(__file__).parent / name).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _disk_cached(key, build, cache_dir):
+    """``build()``'s G-buffer, stored under the build cache's ``render/`` folder by ``key``
+    (``cache_dir`` False: not on disk). A cache that cannot be written is skipped."""
+    if cache_dir is False:
+        return build()
+    from fxshade.sim.tools.cache import cache_root
+    try:
+        folder = cache_root(cache_dir) / "render"
+        folder.mkdir(exist_ok=True)
+    except (ValueError, OSError):
+        return build()
+    path = folder / f"{hashlib.sha256((key + _geometry_hash()).encode()).hexdigest()[:24]}.npz"
+    try:
+        with np.load(path) as data:
+            return _frozen(data["normals"], data["mask"])
+    except (OSError, KeyError, ValueError):
+        pass
+    gbuffer = build()
+    temporary = None
+    try:
+        handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(handle, "wb") as file:
+            np.savez(file, normals=gbuffer.normals, mask=gbuffer.mask)
+        os.replace(temporary, path)
+    except OSError:
+        if temporary is not None and os.path.exists(temporary):
+            os.unlink(temporary)
+    return gbuffer
+
+
+def _frozen(normals, mask):
+    normals, mask = np.array(normals, dtype=np.float64), np.array(mask, dtype=bool)
+    normals.setflags(write=False)
+    mask.setflags(write=False)
+    return GBuffer(normals, mask)
+
+
 @functools.lru_cache(maxsize=16)
-def scene_gbuffer(name, size):
+def scene_gbuffer(name, size, cache_dir=False):
     """The G-buffer of the built-in scene ``name`` (:data:`BUILTIN_SCENES`) at ``size``,
-    cached in memory (read-only arrays).
+    cached in memory (read-only arrays) and, unless ``cache_dir`` is False, on disk in the
+    build cache (:func:`fxshade.sim.tools.cache.cache_root` of ``cache_dir``; None for the
+    default folder).
 
     Raises
     ------
@@ -82,23 +134,43 @@ def scene_gbuffer(name, size):
     """
     if name not in BUILTIN_SCENES:
         raise ValueError(f"scene must be one of {', '.join(BUILTIN_SCENES)}, not {name!r}")
-    return mesh_gbuffer(BUILTIN_SCENES[name](), check_size(size))
+    size = check_size(size)
+    return _disk_cached(f"{name}:{size}", lambda: mesh_gbuffer(BUILTIN_SCENES[name](), size),
+                        cache_dir)
 
 
-def obj_gbuffer(path, size):
+def obj_gbuffer(path, size, cache_dir=False):
     """The G-buffer of the OBJ file ``path`` (:func:`~fxshade.sim.render.obj.load_obj`),
-    cached in memory by the file's content."""
+    cached in memory (and on disk, as :func:`scene_gbuffer`) by the file's content.
+
+    Raises
+    ------
+    ValueError
+        For a malformed file (naming its line) or a bad size.
+    OSError
+        If the file cannot be read.
+    """
     with open(path, "rb") as file:
         data = file.read()
-    return _obj_gbuffer(hashlib.sha256(data).hexdigest(), data, str(path), check_size(size))
+    return _obj_gbuffer(hashlib.sha256(data).hexdigest(), data, os.path.basename(str(path)),
+                        check_size(size), cache_dir)
 
 
 @functools.lru_cache(maxsize=4)
-def _obj_gbuffer(digest, data, path, size):
+def _obj_gbuffer(digest, data, name, size, cache_dir):
     from .obj import parse_obj
-    import os
-    mesh = parse_obj(data.decode("utf-8", errors="replace"), os.path.basename(path))
-    return mesh_gbuffer(mesh, size)
+    mesh = parse_obj(data.decode("utf-8", errors="replace"), name)
+    return _disk_cached(f"obj:{digest}:{size}", lambda: mesh_gbuffer(mesh, size), cache_dir)
+
+
+def geometry_gbuffer(geometry, size, cache_dir=None):
+    """The G-buffer of ``geometry``: a built-in scene's name or the path of an OBJ file."""
+    if geometry in BUILTIN_SCENES:
+        return scene_gbuffer(geometry, size, cache_dir)
+    if str(geometry).lower().endswith(".obj"):
+        return obj_gbuffer(geometry, size, cache_dir)
+    raise ValueError(f"the geometry must be one of {', '.join(BUILTIN_SCENES)} or an .obj "
+                     f"file, not {geometry!r}")
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,7 +12,7 @@ import numpy as np
 from .encode import to_srgb
 
 __all__ = ["flip_map", "flip_stats", "psnr", "lsb_errors", "distinct_levels", "largest_step",
-           "banding", "highlight_centre", "FLIP_MARGIN"]
+           "banding", "highlight_centre", "highlight_mask", "FLIP_MARGIN"]
 
 #: Pixels kept around the shaded region when FLIP is computed on a crop: more than the radius
 #: of FLIP's largest filter at 67 pixels per degree (the feature detectors', 9 pixels), so the
@@ -92,9 +92,10 @@ def highlight_centre(frame):
     return divmod(index, frame.size)
 
 
-def highlight_mask(frame, spread=16.0):
-    """Bool ``(size, size)``: shaded pixels within the seed lobe's lit range of the first
-    light, ``(1 - N^.H) n < spread`` (the lobe is zero beyond 16)."""
+def highlight_mask(frame, spread=4.0):
+    """Bool ``(size, size)``: the shaded pixels of the first light's highlight,
+    ``(1 - N^.H) n < spread``; at the default 4 the seed lobe ``(1 - (1 - N^.H) n/16)**16``
+    is above ``0.75**16``, 1 % of its peak (it ends at 16)."""
     from .scene import half_vector
     codes = frame.normals.codes.astype(np.float64)
     cos = codes @ half_vector(frame.scene.lights[0].direction) / np.linalg.norm(codes, axis=1)
@@ -108,7 +109,7 @@ def banding(frame, image, reference):
     """Banding of the highlight of the first light in ``image`` (codes), beside the rounded
     ``reference`` (LSBs) for scale.
 
-    The highlight is :func:`highlight_mask` (the lobe's lit range); the profile is the row
+    The highlight is :func:`highlight_mask` (the lobe above 1 % of its peak); the profile is the row
     through :func:`highlight_centre`, over the contiguous run of highlight pixels around it.
 
     Returns

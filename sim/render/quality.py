@@ -3,7 +3,8 @@
 :func:`scene_quality` renders the built-in scenes with the default lights and material
 through the bit-accurate unit and the float seed formula and scores them with FLIP. It is
 deterministic, takes and returns plain picklable values, and keeps the G-buffers (which do not
-depend on the widths) in memory per process, so that a worker pays for them once.
+depend on the widths) in memory per process and on disk in the build cache, so that a worker
+pays for them once and later runs not at all.
 """
 
 import math
@@ -61,7 +62,7 @@ def scene_quality(config, *, scenes=("sphere", "torus", "terrain"), size=256):
     size = check_size(size)
     results = {}
     for name in scenes:
-        frame = prepare(scene_gbuffer(name, size), DEFAULT_SCENE, config)
+        frame = prepare(scene_gbuffer(name, size, None), DEFAULT_SCENE, config)
         results[name] = compare_images(frame, render_unit(frame, threads=1),
                                        render_seed(frame))
     mean = math.fsum(r["flip_mean"] for r in results.values()) / len(results)
