@@ -116,8 +116,9 @@ def _format(value, digits=4):
     return f"{value:.{digits}f}"
 
 
-def print_table(comparison, out=sys.stdout):
-    """The short table of ``fxshade render``."""
+def print_table(comparison, out=None):
+    """The short table of ``fxshade render`` (on ``out``, default ``sys.stdout``)."""
+    out = sys.stdout if out is None else out
     from fxshade.model.lighting import CHANNELS
     metrics = comparison.metrics
     normals = metrics["normals"]

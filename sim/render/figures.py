@@ -79,8 +79,7 @@ def difference_figure(differences, titles, label="output LSBs"):
     figure, axes = _figure(len(differences))
     finite = [np.abs(d[np.isfinite(d)]) for d in differences]
     limit = max([float(f.max()) for f in finite if f.size] + [1e-9])
-    cmap = matplotlib.colormaps["RdBu_r"].copy()
-    cmap.set_bad(_BACKGROUND)
+    cmap = matplotlib.colormaps["RdBu_r"].with_extremes(bad=_BACKGROUND)
     for ax, diff, title in zip(axes, differences, titles):
         shown = ax.imshow(np.ma.masked_invalid(diff), cmap=cmap, vmin=-limit, vmax=limit,
                           interpolation="nearest")
@@ -104,8 +103,7 @@ def flip_figure(maps, titles, mask):
     """PNG: FLIP error maps side by side on their full scale [0, 1] (magma)."""
     import matplotlib
     figure, axes = _figure(len(maps))
-    cmap = matplotlib.colormaps["magma"].copy()
-    cmap.set_bad(_BACKGROUND)
+    cmap = matplotlib.colormaps["magma"].with_extremes(bad=_BACKGROUND)
     for ax, error, title in zip(axes, maps, titles):
         shown = ax.imshow(np.ma.masked_where(~mask, error), cmap=cmap, vmin=0.0, vmax=1.0,
                           interpolation="nearest")

@@ -216,8 +216,9 @@ def normal_codes(gbuffer, config):
     zero = flat_mask & ~(length > 0)
     pixels = np.flatnonzero(flat_mask & (length > 0))
     vectors, length = normals[pixels], length[pixels]
-    short = length < config.length_min
-    long = length > config.length_max
+    # Lengths within float rounding of an end are not counted as rescaled.
+    short = length < config.length_min * (1 - 1e-9)
+    long = length > config.length_max * (1 + 1e-9)
     target = np.clip(length, config.length_min, config.length_max)
     unit = vectors / length[:, None]
     fmt = config.normal_format
