@@ -12,8 +12,23 @@ _COLOUR_FLAGS = (("ka", "ambient reflectance"), ("kd", "diffuse reflectance"),
                  ("ks", "specular reflectance"), ("ambient", "ambient light"))
 
 
+_EPILOG = """outputs in --out: blinn_phong.png (a), seed.png (b), unit.png (c) and, with --rtl,
+rtl.png (d), the full-size images; comparison.png (a, b, c side by side), highlight.png (the
+highlight enlarged), difference.png (c - b and c - a in output LSBs on one colour scale),
+difference_unit_seed.png (c - b on its own scale), flip.png (FLIP of c against b and a) and
+metrics.json. The unit's outputs are linear colour codes k / (2^bits - 1); the PNGs show them
+sRGB-encoded at 8 bits. A .json scene is {"geometry": "sphere|torus|terrain|PATH.obj",
+"lights": [{"direction": [x, y, z], "colour": [r, g, b]}], "material": {"ka": [r, g, b],
+"kd": [...], "ks": [...], "n": 64}, "ambient": [r, g, b]} (every key but geometry optional);
+the lighting flags override it. The unit gets one light lane per scene light unless --lights
+or --config says otherwise."""
+
+
 def add_arguments(parser):
+    import argparse
     from fxshade.model.lighting import NORMALIZATIONS
+    parser.epilog = _EPILOG
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
     from fxshade.sim.cli.lighting_options import add_lighting_arguments
     from fxshade.sim.render.gbuffer import SIZE_RANGE
     parser.add_argument("--scene", default="sphere", metavar="NAME|PATH",
