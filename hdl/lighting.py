@@ -24,12 +24,13 @@ from fxshade.model.rsqrt import RsqrtConfig
 
 from .dsp import build_product, product_latency
 from .fixed import name_unused, narrow, shape_of
-from .lobe import latency as lobe_latency, lobe_datapath
+from .lobe import columns as lobe_columns, lobe_datapath
 from .pipe import build_stream
+from .stall import CREDIT_LATENCY
 
 __all__ = ["LightingUnit", "RsqrtUnit", "DotUnit", "CombineUnit", "rsqrt_datapath",
            "dots_datapath", "combine_datapath", "products", "lighting_latency", "rsqrt_latency",
-           "dot_latency", "combine_latency"]
+           "dot_latency", "combine_latency", "stage_latency"]
 
 _AXES = ("x", "y", "z")
 
@@ -374,12 +375,14 @@ def _accumulate_lights(m, pipe, config, live):
 def lighting_latency(config):
     """Clock edges from the acceptance of a fragment to its colour, without stalls. With the
     lights multiplexed, the issuer's register and the ``lights - 1`` clocks before the last
-    light enters come first."""
+    light enters come first; a free-running pipeline adds its output FIFO's
+    :data:`~fxshade.hdl.stall.CREDIT_LATENCY`."""
     specs = _specs(config.multiplications())
     scale = group_latency([specs["scale_l0"], specs["scale_h0"]], config.pipeline)
     issue = config.clocks_per_fragment if config.clocks_per_fragment > 1 else 0
+    credit = CREDIT_LATENCY if config.pipeline.free_running else 0
     return (issue + dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 2 +
-            scale + 1 + lobe_latency(config.lobe) + combine_latency(config))
+            scale + 1 + lobe_columns(config.lobe) + combine_latency(config) + credit)
 
 
 def _stream_signature(formats):
@@ -391,8 +394,8 @@ class _StageComponent(wiring.Component):
     """A stage as a stream component: ``input`` and ``output`` streams of struct payloads
     (one field per port field, in order; one plain output when there is one field)."""
 
-    def __init__(self, input_formats, output_formats, *, registered_stall):
-        self._registered_stall = registered_stall
+    def __init__(self, input_formats, output_formats, *, pipeline):
+        self._pipeline = pipeline
         if len(output_formats) == 1:
             output = stream.Signature(shape_of(next(iter(output_formats.values()))))
         else:
@@ -402,12 +405,20 @@ class _StageComponent(wiring.Component):
     def _build(self, datapath):
         m = Module()
         pipe = build_stream(m, lambda pipe: datapath(m, pipe),
-                            registered_stall=self._registered_stall,
+                            registered_stall=self._pipeline.registered_stall,
+                            free_running=self._pipeline.free_running,
                             in_valid=self.input.valid, in_ready=self.input.ready,
                             out_valid=self.output.valid, out_ready=self.output.ready,
                             out_payload=self.output.payload)
-        assert pipe.columns == self.latency, (type(self).__name__, pipe.columns, self.latency)
+        columns = stage_latency(pipe.columns, self._pipeline)
+        assert columns == self.latency, (type(self).__name__, columns, self.latency)
         return m
+
+
+def stage_latency(columns, pipeline):
+    """The latency of a stage of ``columns`` register columns built alone on ``pipeline``:
+    with ``free_running``, its output FIFO's two clocks more."""
+    return columns + (CREDIT_LATENCY if pipeline.free_running else 0)
 
 
 class LightingUnit(_StageComponent):
@@ -441,7 +452,7 @@ class LightingUnit(_StageComponent):
         self._config = config
         self._behavioural_dsp = bool(behavioural_dsp)
         inputs, outputs = lighting_fields(config)
-        super().__init__(inputs, outputs, registered_stall=config.pipeline.registered_stall)
+        super().__init__(inputs, outputs, pipeline=config.pipeline)
 
     @property
     def latency(self):
@@ -465,14 +476,18 @@ class LightingUnit(_StageComponent):
         busy = Signal(name="issue_busy")
         index = Signal(range(count), name="issue_index")
         last = index == count - 1
-        pipe_ready = Signal(name="issue_pipe_ready")  # the pipeline's clock enable
+        # The pipeline's clock enable, and whether it may take a sample: the same signal, but
+        # for a free-running pipeline, whose enable is 1 and whose credits gate the input.
+        pipe_ready = Signal(name="issue_pipe_ready")
+        issue_enable = Signal(name="issue_enable")
         m.d.comb += self.input.ready.eq(pipe_ready & (~busy | last))
-        with m.If(pipe_ready):
+        accepted = self.input.valid & self.input.ready
+        with m.If(issue_enable):
             with m.If(busy):
                 m.d.sync += index.eq(Mux(last, 0, index + 1))
                 with m.If(last):
                     m.d.sync += busy.eq(0)
-            with m.If(self.input.valid & self.input.ready):
+            with m.If(accepted):
                 m.d.sync += [hold.eq(self.input.payload), busy.eq(1), index.eq(0)]
         values = {}
         for name in inputs:
@@ -483,11 +498,16 @@ class LightingUnit(_StageComponent):
                 values[name] = choices[index]
             elif not name.startswith(("l", "h")) or name.startswith("la"):
                 values[name] = getattr(hold, name)
+        pipeline = self._config.pipeline
         pipe = build_stream(m, lambda pipe: self._datapath(m, pipe, values),
-                            registered_stall=self._config.pipeline.registered_stall,
+                            registered_stall=pipeline.registered_stall,
+                            free_running=pipeline.free_running,
+                            accepted=accepted if pipeline.free_running else None,
                             in_valid=busy, in_ready=pipe_ready, out_valid=self.output.valid,
                             out_ready=self.output.ready, out_payload=self.output.payload)
-        assert pipe.columns + count == self.latency, (pipe.columns, count, self.latency)
+        m.d.comb += issue_enable.eq(pipe.enable)
+        columns = stage_latency(pipe.columns + count, pipeline)
+        assert columns == self.latency, (pipe.columns, count, self.latency)
         return m
 
     def _datapath(self, m, pipe, values):
@@ -586,11 +606,11 @@ class RsqrtUnit(_StageComponent):
         self._behavioural_dsp = bool(behavioural_dsp)
         super().__init__({"x": self._config.x},
                          {"y": self._config.y_format, "e": self._config.shift_format},
-                         registered_stall=self._pipeline.registered_stall)
+                         pipeline=self._pipeline)
 
     @property
     def latency(self):
-        return rsqrt_latency(self._config, self._pipeline)
+        return stage_latency(rsqrt_latency(self._config, self._pipeline), self._pipeline)
 
     def elaborate(self, platform):
         def datapath(m, pipe):
@@ -610,11 +630,11 @@ class DotUnit(_StageComponent):
         inputs = {f"n{axis}": self._config.normal_format for axis in _AXES}
         inputs.update({f"v{axis}": self._config.direction_format for axis in _AXES})
         super().__init__(inputs, {"nn": self._config.x_format, "nv": self._config.dot_format},
-                         registered_stall=self._config.pipeline.registered_stall)
+                         pipeline=self._config.pipeline)
 
     @property
     def latency(self):
-        return dot_latency(self._config)
+        return stage_latency(dot_latency(self._config), self._config.pipeline)
 
     def elaborate(self, platform):
         def datapath(m, pipe):
@@ -637,11 +657,11 @@ class CombineUnit(_StageComponent):
         self._config = (LightingConfig() if config is None else config).replace(
             light_mode="parallel")
         super().__init__(combine_fields(self._config), lighting_fields(self._config)[1],
-                         registered_stall=self._config.pipeline.registered_stall)
+                         pipeline=self._config.pipeline)
 
     @property
     def latency(self):
-        return combine_latency(self._config)
+        return stage_latency(combine_latency(self._config), self._config.pipeline)
 
     def elaborate(self, platform):
         config = self._config

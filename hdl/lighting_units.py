@@ -142,8 +142,8 @@ class Rsqrt(_StageOptions, Unit):
 
     @property
     def latency(self):
-        from .lighting import rsqrt_latency
-        return rsqrt_latency(self._config, self._pipeline)
+        from .lighting import rsqrt_latency, stage_latency
+        return stage_latency(rsqrt_latency(self._config, self._pipeline), self._pipeline)
 
     def _evaluate(self, inputs, threads=None):
         y, e = rsqrt_evaluate(inputs["x"], self._config)
@@ -209,8 +209,8 @@ class Dot(Unit):
 
     @property
     def latency(self):
-        from .lighting import dot_latency
-        return dot_latency(self._config)
+        from .lighting import dot_latency, stage_latency
+        return stage_latency(dot_latency(self._config), self._config.pipeline)
 
     @property
     def simulatable(self):
@@ -274,8 +274,8 @@ class Combine(_NoExhaustive, Unit):
 
     @property
     def latency(self):
-        from .lighting import combine_latency
-        return combine_latency(self._config)
+        from .lighting import combine_latency, stage_latency
+        return stage_latency(combine_latency(self._config), self._config.pipeline)
 
     def _evaluate(self, inputs, threads=None):
         lights = range(self._config.lights)

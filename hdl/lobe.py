@@ -13,12 +13,20 @@ from fxshade.model.config import DatapathConfig
 from .dsp import build_product, product_latency
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
 from .pipe import build_stream
+from .stall import CREDIT_LATENCY
 
-__all__ = ["LobeUnit", "latency", "lobe_datapath"]
+__all__ = ["LobeUnit", "latency", "columns", "lobe_datapath"]
 
 
 def latency(config):
-    """Clock edges from the acceptance of a sample to its output, without stalls.
+    """Clock edges from the acceptance of a sample to its output, without stalls: the
+    :func:`columns`, and with ``pipeline.free_running`` the output FIFO's
+    :data:`~fxshade.hdl.stall.CREDIT_LATENCY`."""
+    return columns(config) + (CREDIT_LATENCY if config.pipeline.free_running else 0)
+
+
+def columns(config):
+    """Register columns of :func:`lobe_datapath`.
 
     One register column after the clamp and after every multiplication with
     ``registers="every"``, or the output register alone with ``"single"``; plus
@@ -138,10 +146,11 @@ class LobeUnit(wiring.Component):
                                  n=self.input.payload.n if config.n_const is None else None,
                                  behavioural_dsp=self._behavioural_dsp)
         pipe = build_stream(m, datapath, registered_stall=config.pipeline.registered_stall,
+                            free_running=config.pipeline.free_running,
                             in_valid=self.input.valid, in_ready=self.input.ready,
                             out_valid=self.output.valid, out_ready=self.output.ready,
                             out_payload=self.output.payload)
-        assert pipe.columns == self.latency, (pipe.columns, self.latency)
+        assert pipe.columns == columns(config), (pipe.columns, columns(config))
         return m
 
 

@@ -6,12 +6,13 @@ Amaranth expressions between calls of :meth:`Pipe.register`; values that a later
 but this one does not touch ride along in :attr:`Pipe.carry`, so that a stage can be written
 once and used alone (a unit of its own) or inside a larger unit (the lighting unit carries the
 material past the lobe). :func:`build_stream` wraps a datapath in the stream handshake, with
-the global stall either combinational or a register (:mod:`fxshade.hdl.stall`).
+the global stall either combinational or a register, or with no stall and an output FIFO
+(:mod:`fxshade.hdl.stall`).
 """
 
-from amaranth.hdl import Signal
+from amaranth.hdl import C, Signal
 
-from .stall import registered_enable, skid_output
+from .stall import credit_capacity, credit_output, registered_enable, skid_output
 
 __all__ = ["Pipe", "build_stream"]
 
@@ -94,8 +95,8 @@ class Pipe:
 
 
 def build_stream(m, datapath, *, registered_stall, in_valid, in_ready, out_valid, out_ready,
-                 out_payload):
-    """Build ``datapath`` as a stream pipeline that stalls as a whole.
+                 out_payload, free_running=False, accepted=None):
+    """Build ``datapath`` as a stream pipeline that stalls as a whole, or that never stalls.
 
     Parameters
     ----------
@@ -109,12 +110,37 @@ def build_stream(m, datapath, *, registered_stall, in_valid, in_ready, out_valid
         (:func:`~fxshade.hdl.stall.skid_output`); else ``~(out_valid & ~out_ready)``.
     in_valid, in_ready, out_valid, out_ready, out_payload : Value
         The streams' signals.
+    free_running : bool
+        No enable (the pipe's is the constant 1): the outputs go into a FIFO and ``in_ready``
+        is its credit (:func:`~fxshade.hdl.stall.credit_output`); the latency is
+        :data:`~fxshade.hdl.stall.CREDIT_LATENCY` more than the columns.
+    accepted : Value, optional
+        With ``free_running``, for a caller that feeds the pipe itself (several pipe samples
+        per stream sample): the stream's acceptances, which the credits count; ``in_valid``
+        is then the pipe's own input valid bit and ``in_ready`` the credit, which the caller
+        must hold its acceptances to. By default a stream sample is a pipe sample.
 
     Returns
     -------
     Pipe
-        The pipe, closed; its ``columns`` is the latency.
+        The pipe, closed; its ``columns`` is the latency of the columns.
     """
+    if free_running:
+        assert not registered_stall
+        room = Signal(name="credit_room")
+        if accepted is None:
+            m.d.comb += in_ready.eq(room)
+            accepted = in_valid & room
+            pipe = Pipe(m, C(1, 1), accepted)
+        else:
+            m.d.comb += in_ready.eq(room)
+            pipe = Pipe(m, C(1, 1), in_valid)
+        payload = datapath(pipe)
+        pipe.close()
+        credit_output(m, valid=pipe.valid, payload=payload,
+                      capacity=credit_capacity(pipe.columns), accepted=accepted, room=room,
+                      out_valid=out_valid, out_ready=out_ready, out_payload=out_payload)
+        return pipe
     if registered_stall:
         enable = registered_enable()
     else:

@@ -1,5 +1,6 @@
-"""A registered stall: the clock enable of a stream pipeline from a flip-flop, and the one-entry
-skid buffer at its output that this needs.
+"""The stall of a stream pipeline: a registered clock enable with the one-entry skid buffer at
+its output that this needs (:func:`registered_enable`, :func:`skid_output`), or no clock enable
+at all, with a FIFO at the output and credits at the input (:func:`credit_output`).
 
 A global-stall pipeline updates every register column under ``~(valid & ~ready)`` computed from
 the output stream in the same cycle; at a high clock rate that combinational enable, fanned out
@@ -23,9 +24,15 @@ backpressure every sample leaves once, in order, and a refused output holds its 
 its payload (the last column's sample is copied into the buffer on the refused edge).
 """
 
-from amaranth.hdl import Mux, Signal
+from amaranth.hdl import Mux, Signal, unsigned
+from amaranth.lib import memory
 
-__all__ = ["registered_enable", "skid_output"]
+__all__ = ["registered_enable", "skid_output", "credit_capacity", "CREDIT_LATENCY",
+           "credit_output"]
+
+#: Clock edges that :func:`credit_output` adds to a free-running pipeline's latency: the FIFO's
+#: write and its output register.
+CREDIT_LATENCY = 2
 
 
 def registered_enable(name="pipe_en"):
@@ -62,3 +69,72 @@ def skid_output(m, en, *, valid, payload, in_ready, out_valid, out_ready, out_pa
         out_valid.eq(valid | ~en),
         out_payload.eq(Mux(en, payload, skid)),
     ]
+
+
+def credit_capacity(latency):
+    """Entries of the output FIFO of a free-running pipeline of ``latency`` columns: the
+    smallest power of two that holds every sample in flight with the output always ready
+    (``latency + CREDIT_LATENCY`` of them) with one to spare, so that the credits never
+    throttle the input then."""
+    return 1 << (latency + CREDIT_LATENCY + 1).bit_length()
+
+
+def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out_ready,
+                  out_payload, name="credit"):
+    """The output of a free-running pipeline: a FIFO that takes every valid sample of its last
+    column, and the credits that keep it from overflowing.
+
+    The pipeline has no clock enable: a sample in it moves on every clock, whether or not the
+    output takes anything. So the input may take a sample only if there will be room for it
+    at the end: ``room`` is high while fewer than ``capacity`` samples have been accepted and
+    not yet delivered (those in the pipeline and those in the FIFO), and the FIFO holds
+    ``capacity``. ``room`` comes from a counter, a register: the output's ``ready`` reaches
+    no clock enable and no ``ready`` of the input in the same cycle.
+
+    The FIFO is first-word-fall-through with a registered head: a sample written on one edge
+    is read (asynchronously, so LUT RAM or flip-flops, never the slow output of a block RAM)
+    into the head on the next, :data:`CREDIT_LATENCY` edges in all; the stream's rules hold
+    (the head holds its valid bit and payload until taken).
+
+    Parameters
+    ----------
+    m : Module
+    valid, payload : Value
+        The last column's valid bit and payload, registers that update on every clock.
+    capacity : int
+        Entries, a power of two (:func:`credit_capacity`).
+    accepted : Value
+        High on a clock where the input takes a sample (at most one per clock; the caller
+        takes one only while ``room`` is high).
+    room : Signal
+        Driven: whether the input may take a sample.
+    out_valid, out_ready, out_payload : Signal
+        The output stream.
+    name : str
+        Prefix of the signal names.
+    """
+    assert capacity >= 2 and capacity & (capacity - 1) == 0, capacity
+    width = len(payload)
+    storage = memory.Memory(shape=unsigned(width), depth=capacity, init=[])
+    m.submodules[f"{name}_fifo"] = storage
+    write = storage.write_port()
+    read = storage.read_port(domain="comb")
+    bits = capacity.bit_length()  # one more than the address: full and empty differ
+    produce = Signal(bits, name=f"{name}_produce")
+    consume = Signal(bits, name=f"{name}_consume")
+    head = Signal(width, name=f"{name}_head", reset_less=True)
+    head_valid = Signal(name=f"{name}_head_valid")
+    m.d.comb += [write.addr.eq(produce[:-1]), write.data.eq(payload), write.en.eq(valid),
+                 read.addr.eq(consume[:-1])]
+    with m.If(valid):
+        m.d.sync += produce.eq(produce + 1)
+    take = (produce != consume) & (~head_valid | out_ready)
+    with m.If(take):
+        m.d.sync += [head.eq(read.data), head_valid.eq(1), consume.eq(consume + 1)]
+    with m.Elif(out_ready):
+        m.d.sync += head_valid.eq(0)
+    delivered = head_valid & out_ready
+    pending = Signal(range(capacity + 1), name=f"{name}_pending")
+    m.d.sync += pending.eq(pending + accepted - delivered)
+    m.d.comb += [room.eq(pending != capacity), out_valid.eq(head_valid),
+                 out_payload.eq(head)]

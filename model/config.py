@@ -186,6 +186,15 @@ class Pipeline:
         and the throughput (one sample per clock) are unchanged; the buffer costs one output
         word of registers and a multiplexer. Off (the default), the pipeline stalls as a whole
         by ``output.valid & ~output.ready``, combinationally.
+    free_running : bool
+        No clock enable at all: the pipeline moves on every clock, its outputs go into a FIFO
+        at the output, and the input's ``ready`` is high while fewer samples are in flight
+        and in the FIFO than it holds (credits), so none is ever lost. The stall then reaches
+        no register of the datapath: the choice for a deep pipeline, whose clock enable would
+        fan out to every flip-flop. The latency is two clocks more (the FIFO's write and its
+        output register); the throughput stays one sample per clock; the FIFO costs a power of
+        two above the latency of output words (in LUT RAM) and two counters. Exclusive with
+        ``registered_stall``.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
     and ``* 1/B`` (:meth:`DatapathConfig.multiplications`); those by constants (``n_const``,
@@ -200,6 +209,7 @@ class Pipeline:
     multiplier: str = "generic"
     split_adders: bool = False
     registered_stall: bool = False
+    free_running: bool = False
 
     def __post_init__(self):
         if self.registers not in ("single", "every"):
@@ -218,6 +228,11 @@ class Pipeline:
         if not isinstance(self.registered_stall, bool):
             raise ValueError(f"pipeline.registered_stall must be a bool, "
                              f"not {self.registered_stall!r}")
+        if not isinstance(self.free_running, bool):
+            raise ValueError(f"pipeline.free_running must be a bool, not {self.free_running!r}")
+        if self.free_running and self.registered_stall:
+            raise ValueError("pipeline.free_running and pipeline.registered_stall exclude each "
+                             "other: a free-running pipeline has no stall to register")
 
     def to_dict(self):
         return {f.name: getattr(self, f.name) for f in fields(self)}

@@ -77,10 +77,14 @@ def add_pipeline_arguments(parser):
                        help="clock enables and input ready from a flip-flop, with a one-entry "
                             "skid buffer at the output, instead of the combinational global "
                             "stall (same latency and throughput; the baselines' too)")
+    group.add_argument("--free-running", action="store_const", const=True,
+                       help="no clock enable: the pipeline moves every clock into an output "
+                            "FIFO, and input ready comes from credits (two cycles more, same "
+                            "throughput; the lobe and the lighting unit)")
 
 
 PIPELINE_FLAGS = ("registers", "mul_input_regs", "mul_output_regs", "multiplier", "split_adders",
-                  "registered_stall")
+                  "registered_stall", "free_running")
 
 
 def load_config_file(path):
