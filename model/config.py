@@ -583,6 +583,54 @@ class DatapathConfig:
         """A copy with some fields changed, validated again."""
         return replace(self, **changes)
 
+    def summary(self):
+        """The configuration in one line of words, for reports and logs.
+
+        For example ``cos s18.16 / n u10.0 / out u17.16, internal 22 bits nearest, exact t,
+        no normalization`` for the default. The formats print as ``s``/``u``, word bits,
+        ``.``, fraction bits. Squarings are named when there are not 4, per-squaring widths
+        and roundings when they differ, the output's rounding when it differs from the
+        squarings', and the RTL's register placement and multiplier mapping when they are
+        not the defaults (they do not change the outputs). :meth:`to_dict` has every field.
+        """
+        n = f"n {self.n}" if self.n_const is None else \
+            f"n {self.n} fixed at {self.n_const * self.n.lsb:g}"
+        widths = [stage.fmt.frac_bits for stage in self.squares]
+        roundings = [stage.rounding.value for stage in self.squares]
+        width = (f"{widths[0]}" if len(set(widths)) == 1 else "/".join(map(str, widths)))
+        rounding = (roundings[0] if len(set(roundings)) == 1 else "/".join(roundings))
+        out = f"out {self.out.fmt}"
+        if len(set(roundings)) > 1 or self.out.rounding.value != roundings[0]:
+            out += f" {self.out.rounding.value}"
+        parts = [f"cos {self.cos} / {n} / {out}"]
+        if self.squarings != 4:
+            parts.append(f"{self.squarings} squarings (g = {self.exponent})")
+        parts.append(f"internal {width} bits {rounding}")
+        parts.append("exact t" if self.t.fmt == self.t_full_format else
+                     f"t {self.t.fmt.frac_bits} bits {self.t.rounding.value}")
+        norm = self.normalization
+        if norm.kind is NormKind.NONE:
+            parts.append("no normalization")
+        elif norm.kind is NormKind.CUSTOM:
+            parts.append(f"normalization (n + {norm.a:g})/{norm.b:g}")
+        else:
+            parts.append(f"{norm.kind.value} normalization (n + {norm.a:g})/{norm.b:.4g}")
+        pipe, default = self.pipeline, Pipeline()
+        rtl = []
+        if pipe.multiplier != default.multiplier:
+            rtl.append(f"{pipe.multiplier} multipliers")
+        if pipe.registers != default.registers:
+            rtl.append("one output register" if pipe.registers == "single" else
+                       "a register after every multiplier")
+        for name, where in (("mul_input_regs", "before"), ("mul_output_regs", "after")):
+            if getattr(pipe, name):
+                rtl.append(f"+{getattr(pipe, name)} registers {where} each multiplier")
+        if pipe.split_adders:
+            rtl.append("split adders")
+        if pipe.registered_stall:
+            rtl.append("registered stall")
+        return ", ".join(parts) + (f"; RTL: {', '.join(rtl)}" if rtl else "")
+
     def to_dict(self):
         return {
             "cos": self.cos.to_dict(),

@@ -344,6 +344,24 @@ class LightingConfig:
     def replace(self, **changes):
         return replace(self, **changes)
 
+    def summary(self):
+        """The configuration in one line of words, for reports and logs.
+
+        For example, for the default: ``1 light, N s16.14 (|N| 0.5 to 1), L and H s16.14,
+        colour 8 bits, n 1 to 128, dot 17 bits, rsqrt table 10 index bits x 12 fraction bits
+        + Newton 22 bits; lobe: cos s20.18 / n u8.0 / out u20.16, ...`` (the lobe as
+        :meth:`DatapathConfig.summary <fxshade.model.config.DatapathConfig.summary>` words it,
+        with the shared RTL options). :meth:`to_dict` has every field.
+        """
+        lights = f"{self.lights} light{'s' if self.lights > 1 else ''}"
+        newton = (" + Newton " + "/".join(map(str, self.rsqrt_steps)) + " bits"
+                  if self.rsqrt_steps else ", no Newton step")
+        return (f"{lights}, N {self.normal_format} (|N| {self.length_min:g} to "
+                f"{self.length_max:g}), L and H {self.direction_format}, colour "
+                f"{self.colour_bits} bits, n 1 to {self.n_max}, dot {self.dot_frac} bits, "
+                f"rsqrt table {self.table_bits} index bits x {self.table_frac} fraction bits"
+                f"{newton}; lobe: {self.lobe.summary()}")
+
     def to_dict(self):
         data = {f.name: getattr(self, f.name) for f in fields(self)}
         data["rsqrt_steps"] = list(self.rsqrt_steps)

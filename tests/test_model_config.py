@@ -151,3 +151,39 @@ def test_registered_stall_is_a_validated_pipeline_option():
     assert DatapathConfig.from_json(config.to_json()) == config
     # It changes the RTL only: the model and the widths are the same.
     assert config.multiplications() == DatapathConfig().multiplications()
+
+
+def test_summary_words_every_choice():
+    from fxshade.model import Pipeline
+    assert DatapathConfig().summary() == ("cos s18.16 / n u10.0 / out u17.16, internal 22 bits "
+                                          "nearest, exact t, no normalization")
+    config = DatapathConfig.from_widths(
+        internal_frac=19, rounding="truncate", out_rounding="nearest", normalization="seed",
+        n_bits=8, n_frac=2, squarings=5, n_const=77, t_frac=12,
+        pipeline=Pipeline(multiplier="ecp5", mul_input_regs=1, registered_stall=True))
+    assert config.summary() == (
+        "cos s18.16 / n u8.2 fixed at 19.25 / out u17.16 nearest, 5 squarings (g = 32), "
+        "internal 19 bits truncate, t 12 bits truncate, seed normalization (n + 6)/24.55; "
+        "RTL: ecp5 multipliers, +1 registers before each multiplier, registered stall")
+    mixed = DatapathConfig().replace(squares=(
+        Stage(FixedFormat(False, 23, 22)), Stage(FixedFormat(False, 19, 18), "truncate")))
+    assert "2 squarings (g = 4), internal 22/18 bits nearest/truncate" in mixed.summary()
+    assert "out u17.16 nearest" in mixed.summary()
+    custom = DatapathConfig.from_widths(normalization="custom", norm_a=3, norm_b=12.5)
+    assert custom.summary().endswith(", normalization (n + 3)/12.5")
+    # One line, far shorter than the JSON it stands for.
+    assert "\n" not in config.summary() and len(config.summary()) < len(config.to_json()) / 4
+
+
+def test_lighting_summary_words_every_stage():
+    from fxshade.model.lighting import LightingConfig
+    config = LightingConfig(lights=3, rsqrt_steps=(16, 24), normalization="none",
+                            colour_bits=10, n_max=1000)
+    assert config.summary() == (
+        "3 lights, N s16.14 (|N| 0.5 to 1), L and H s16.14, colour 10 bits, n 1 to 1000, "
+        "dot 17 bits, rsqrt table 10 index bits x 12 fraction bits + Newton 16/24 bits; "
+        "lobe: " + config.lobe.summary())
+    assert config.lobe.summary().startswith("cos s20.18 / n u10.0 / out u17.16")
+    no_newton = LightingConfig(rsqrt_steps=(), table_frac=16).summary()
+    assert no_newton.startswith("1 light, ") and "x 16 fraction bits, no Newton step; lobe: " \
+        in no_newton
