@@ -23,9 +23,10 @@ def quick_report(tmp_path_factory):
 
 def test_quick_report_files(quick_report):
     out, tables = quick_report
-    for name in ("report.html", "tables.json", "sweep.csv", "energy.csv", "approximation.csv",
-                 "lobes.csv", "opcounts.csv", "renders.csv"):
+    for name in ("report.html", "tables.json", "config.json", "sweep.csv", "energy.csv",
+                 "approximation.csv", "lobes.csv", "opcounts.csv", "renders.csv"):
         assert (out / name).stat().st_size > 0
+    assert DatapathConfig.load(out / "config.json") == DatapathConfig()
     pngs = sorted(os.listdir(out / "plots"))
     assert pngs == sorted(["sweep.png", "lobes.png", "energy.png", "opcounts.png",
                            "render_n8.png", "render_n64.png", "render_n512.png"])
@@ -69,11 +70,33 @@ def test_quick_report_tables_agree_with_the_model(quick_report):
 
 def test_report_plots_are_deterministic(tmp_path, quick_report):
     out, tables = quick_report
-    from fxshade.sim.reports.report import _plot_energy, _plot_opcounts
-    first = _plot_opcounts(tables["opcounts"], str(tmp_path))["opcounts.png"]
+    from fxshade.sim.reports.figures import energy_figure, opcount_figure, png_bytes
+    from fxshade.sim.reports.opcost import operation_costs
+    model = tables["opcost_model"]
+    first = png_bytes(opcount_figure(tables["opcounts"], operation_costs(model["target"],
+                                                                         model["width"]),
+                                     model["words"]))
     assert first == (out / "plots" / "opcounts.png").read_bytes()
-    again = _plot_energy(tables["energy"], tables["energy_findings"], str(tmp_path))
-    assert again["energy.png"] == (out / "plots" / "energy.png").read_bytes()
+    again = png_bytes(energy_figure(tables["energy"]))
+    assert again == (out / "plots" / "energy.png").read_bytes()
+
+
+def test_quick_report_page_states_the_configuration_in_words(quick_report):
+    out, tables = quick_report
+    page = (out / "report.html").read_text(encoding="utf-8")
+    summary = DatapathConfig().summary()
+    assert f"<b>Configuration:</b> {summary}.</p>" in page
+    # The full JSON is folded away, not a line of its own.
+    details = page[page.index("<details>"):page.index("</details>")]
+    assert "&quot;frac_bits&quot;: 16" in details and len(summary) < 120
+    assert "Configuration (JSON)" not in page
+    # The operation counts carry their cost; Schlick's division makes it the costliest in
+    # LUT sites of the division-free lobes and Schlick.
+    costs = {row["formula"]: row for row in tables["opcounts"]}
+    assert costs["seed"]["luts"] == 54 and costs["seed"]["dsps"] == 5
+    assert costs["schlick"]["luts"] > 10 * costs["seed"]["luts"]
+    assert tables["opcost_model"]["words"] in page.replace("&#x27;", "'")
+
 
 
 def test_energy_command_json(capsys):

@@ -45,12 +45,13 @@ def test_grid_plan_and_heatmap(tmp_path):
     points = plan.sweep_points()
     assert len(points) == 5 * 5 * 2
     assert len(ReportPlan(grid=True).sweep_points()) == 782
-    from fxshade.sim.reports.report import _plot_sweep_grid
+    from fxshade.sim.reports.figures import save_png, sweep_grid_figure
     rows = [{"cos_frac": p.cos_frac, "internal_frac": p.internal_frac, "rounding": p.rounding,
              "max_ulp": 2.0 ** (20 - p.internal_frac), "faithful": p.internal_frac > 20,
              "energy_max_deviation": 2.0 ** -p.cos_frac} for p in points]
-    image = _plot_sweep_grid(rows, str(tmp_path))["sweep_grid.png"]
+    image = save_png(sweep_grid_figure(rows), str(tmp_path / "sweep_grid.png"))
     assert image.startswith(b"\x89PNG") and (tmp_path / "sweep_grid.png").read_bytes() == image
+    assert save_png(sweep_grid_figure(rows), str(tmp_path / "again.png")) == image
 
 
 def test_sweep_rows_do_not_depend_on_jobs():

@@ -88,3 +88,47 @@ def test_compare_command_without_synthesis(capsys, tmp_path):
     assert "Division checks: lobe pass, schlick pass" in capsys.readouterr().out
     assert main(["compare", *SMALL_FLAGS, "--norm", "seed", "--no-synth", "-o",
                  str(tmp_path)]) == 2
+
+
+def _moved_rows():
+    return [
+        {"design": "lobe", "description": "x", "device": "LFE5U-25F-6 CABGA256",
+         "larger_device": False, "max_err_lsb": 2.0e4, "logic_plus_ffs": 700, "dsps": 17,
+         "fmax_mhz": 69.0, "notes": []},
+        {"design": "pow", "description": "z", "device": "LFE5U-85F-6 CABGA381",
+         "larger_device": True, "max_err_lsb": 1.9, "logic_plus_ffs": 2800, "dsps": 67,
+         "fmax_mhz": 56.0, "notes": ["67 DSPs exceed LFE5U-25F-6 CABGA256"]},
+        {"design": "multiplier", "description": "w", "device": "LFE5U-25F-6 CABGA256",
+         "larger_device": False, "logic_plus_ffs": 72, "dsps": 1, "fmax_mhz": 142.0,
+         "notes": []},
+    ]
+
+
+def test_a_design_on_a_larger_device_is_marked_in_table_and_chart(tmp_path):
+    from fxshade.sim.synthesis.compare import PLOT_PANELS, plot_figure
+    rows = _moved_rows()
+    meta = {"device": "LFE5U-25F-6 CABGA256", "config_summary": "cfg", "error_sampling": "g"}
+    write_outputs(rows, compute_ratios(rows), meta, tmp_path)
+    markdown = (tmp_path / "compare.md").read_text()
+    assert "| **LFE5U-85F-6 CABGA381** (larger device) | yes |" in markdown
+    assert "Placed on a larger device, because they do not fit LFE5U-25F-6 CABGA256: pow " \
+           "(on LFE5U-85F-6 CABGA381)" in markdown
+    csv_lines = (tmp_path / "compare.csv").read_text().splitlines()
+    header = csv_lines[0].split(",")
+    assert [line.split(",")[header.index("larger_device")] for line in csv_lines[1:]] == \
+        ["no", "yes", "no"]
+    png = (tmp_path / "compare.png").read_bytes()
+    assert b"Software" not in png[:4096]
+    write_outputs(rows, compute_ratios(rows), meta, tmp_path / "again")
+    assert (tmp_path / "again" / "compare.png").read_bytes() == png
+
+    figure = plot_figure(rows, meta)
+    assert "placed on LFE5U-85F-6 CABGA381" in figure._suptitle.get_text()
+    for axis, (_, _, label, _, on_device) in zip(figure.axes, PLOT_PANELS):
+        assert axis.get_ylabel() == label and "(" in label  # every axis states its unit
+        hatches = [patch.get_hatch() for patch in axis.patches]
+        assert hatches == ([None, "xx", None] if on_device else [None, None, None])
+        texts = [text.get_text() for text in axis.texts]
+        assert ("on LFE5U-85F-6" in texts) == on_device
+    # The multiplier has no model, so no error: said, not drawn as a zero.
+    assert "not measured" in [text.get_text() for text in figure.axes[0].texts]

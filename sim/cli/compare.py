@@ -81,7 +81,8 @@ def _compare_designs(args, config, device, fallback, output, bar, steps):
             design = build_design(name, config)
             dsp = "generic"
         row = {"design": name, "description": design.description, "multipliers": dsp,
-               "latency_cycles": design.latency_cycles, "notes": notes}
+               "latency_cycles": design.latency_cycles, "notes": notes,
+               "larger_device": False}
         if hasattr(design.config, "quotient_bits"):
             row["quotient_bits"] = design.config.quotient_bits
         bar.update()
@@ -102,6 +103,7 @@ def _compare_designs(args, config, device, fallback, output, bar, steps):
                         result.dsps > (device.dsp_capacity or math.inf):
                     row["notes"].append(f"{result.dsps} DSPs exceed {device.describe()}: "
                                         f"placed on {fallback.describe()}")
+                    row["larger_device"] = True
                     result = synthesize(design.verilog, design.top, fallback,
                                         output / name / "fallback",
                                         latency_cycles=design.latency_cycles,
@@ -147,9 +149,7 @@ def run(args):
     ratios = compute_ratios(rows)
     cos, n = error_sampling(config.cos, config.n)
     meta = {"device": device.describe(), "config": config.to_dict(),
-            "config_summary": f"cos {config.cos}, n {config.n}, out {config.out.fmt} "
-                              f"({config.out.rounding.value}), squarings "
-                              f"{config.squarings}, internal {config.squares[0].fmt}",
+            "config_summary": config.summary(),
             "error_sampling": f"{len(cos)} cos codes in [0, 1] x {len(n)} n codes",
             "dsp_mapping": config.pipeline.multiplier,
             "logic_note": logic_note(TARGETS[args.target])}

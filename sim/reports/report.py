@@ -10,7 +10,6 @@ saved without a ``Software`` tag, JSON with sorted keys, floats written by ``rep
 import base64
 import csv
 import html
-import io
 import json
 import math
 import os
@@ -21,21 +20,29 @@ import numpy as np
 from fxshade.model import OPERATION_COUNTS, DatapathConfig, blinn, evaluate, schlick, seed
 from fxshade.model.energy import LOBES, energy_findings, quadrature_error, reflectance
 from fxshade.model.metrics import APPROXIMATIONS, approximation_error, quantization_error
-from fxshade.model.errors import ToolError
 from fxshade.sim.files import atomic_write, check_output_folder, make_folders
 from fxshade.sim.progress import progress_bar
-from fxshade.sim.reports import render
+from fxshade.sim.reports.figures import (LOBE_EXPONENTS, RENDER_ERROR_FLOOR, energy_figure,
+                                         lobes_figure, new_figure, opcount_figure, pyplot,
+                                         render_errors, render_figure, save_png, sweep_figure,
+                                         sweep_grid_figure)
+from fxshade.sim.reports.opcost import cost_model_words, formula_cost, operation_costs
 from fxshade.sim.reports.sweep import (COS_FRAC_RANGE, ENERGY_EXPONENTS, ENERGY_INCIDENCES,
                     INTERNAL_FRAC_RANGE, SWEEP_EXPONENTS, axis_points, grid_points,
                     run_sweep)
 
-__all__ = ["ReportPlan", "compute_tables", "build_report", "RENDER_EXPONENTS"]
+__all__ = ["ReportPlan", "ReportPage", "compute_tables", "build_report", "output_files",
+           "pyplot", "SECTIONS", "CSV_TABLES", "PLOTS", "RENDER_EXPONENTS",
+           "OPCOST_TARGET"]
 
 
 RENDER_EXPONENTS = (8, 64, 512)
-_LOBE_EXPONENTS = (8, 64, 512)
 _ENERGY_INCIDENCES = (0.0, 30.0, 60.0, 85.0)
-_PNG_METADATA = {"Software": None}
+#: The FPGA family whose target description prices the operation counts.
+OPCOST_TARGET = "ecp5"
+
+# The figure helpers under the names sections of this module have used.
+_figure, _save = new_figure, save_png
 
 
 @dataclass(frozen=True)
@@ -125,14 +132,16 @@ def _convergence_rows():
 
 def _lobe_rows(config):
     rows = []
-    for n in _LOBE_EXPONENTS:
+    for n in LOBE_EXPONENTS:
         end = min(90.0, 1.3 * np.degrees(np.arccos(max(-1.0, 1.0 - 16.0 / n))))
         angle = np.linspace(0.0, end, 241)
         c = np.cos(np.radians(angle))
-        unit = config.out.fmt.to_float(evaluate(config.cos.quantize(c), config.n.quantize(n),
-                                                config))
+        codes = config.cos.quantize(c)
+        unit = config.out.fmt.to_float(evaluate(codes, config.n.quantize(n), config))
+        # The float seed at the cos the unit sees: their difference is the datapath's own
+        # rounding, apart from the rounding of the input (which a steep lobe amplifies).
         values = {"blinn": blinn(c, n), "seed": seed(c, n), "schlick": schlick(c, n),
-                  "unit": unit}
+                  "unit": unit, "seed_at_code": seed(config.cos.to_float(codes), n)}
         rows += [{"n": n, "angle_deg": float(a), **{k: float(v[i]) for k, v in values.items()}}
                  for i, a in enumerate(angle)]
     return rows
@@ -150,7 +159,9 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None, *, 
     -------
     dict
         ``config``, ``quantization``, ``approximation``, ``energy_findings``, ``energy``,
-        ``quadrature``, ``lobes``, ``sweep`` and ``opcounts``.
+        ``quadrature``, ``lobes``, ``sweep``, ``opcounts`` (with their cost, ``luts`` and
+        ``dsps``, by the model ``opcost_model``: :mod:`fxshade.sim.reports.opcost`) and
+        ``opcost_model``.
     """
     config = DatapathConfig() if config is None else config
     if config.n_const is not None or config.n.max_value < 1000:
@@ -177,8 +188,16 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None, *, 
         bar.update()
         bar.set_postfix_str("lobes")
         tables["lobes"] = _lobe_rows(config)
-        tables["opcounts"] = [{"formula": name, **count.to_dict()}
-                              for name, count in OPERATION_COUNTS.items()]
+        width = config.cos.word_bits
+        costs = operation_costs(OPCOST_TARGET, width)
+        tables["opcost_model"] = {"target": OPCOST_TARGET, "width": width,
+                                  "words": cost_model_words(costs, OPCOST_TARGET, width)}
+        tables["opcounts"] = []
+        for name, count in OPERATION_COUNTS.items():
+            cost = formula_cost(count.to_dict(), costs)
+            tables["opcounts"].append({"formula": name, **count.to_dict(),
+                                       "luts": sum(cost["luts"].values()),
+                                       "dsps": sum(cost["dsps"].values())})
         bar.update()
         bar.set_postfix_str("sweep")
         tables["sweep"] = run_sweep(plan.sweep_points(), progress=progress, jobs=jobs)
@@ -208,216 +227,6 @@ def _write_json(path, data):
                                                + "\n"), encoding="utf-8")
 
 
-def pyplot():
-    """``matplotlib.pyplot`` with the Agg backend, or a ToolError naming the package."""
-    try:
-        import matplotlib
-    except ImportError:
-        raise ToolError("matplotlib", "is not installed; the plots need it "
-                        "(pip install matplotlib)") from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _figure(width=7.5, height=4.2):
-    # Margins are set by hand: tight_layout on log axes costs seconds per figure.
-    plt = pyplot()
-    plt.rcParams.update({"font.size": 9, "svg.hashsalt": "fxshade"})
-    return plt.figure(figsize=(width, height), dpi=90)
-
-
-def _save(fig, path):
-    import matplotlib.pyplot as plt
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", metadata=_PNG_METADATA)
-    plt.close(fig)
-    data = buffer.getvalue()
-    atomic_write(path, lambda file: file.write(data), binary=True)
-    return data
-
-
-def _plot_sweep(rows, plots, cos_fixed, int_fixed):
-    images = {}
-    fig = _figure(10, 7.5)
-    axes = fig.subplots(2, 2)
-    for rounding, color in (("truncate", "C0"), ("nearest", "C2")):
-        along_cos = sorted((r for r in rows if r["internal_frac"] == int_fixed
-                            and r["rounding"] == rounding), key=lambda r: r["cos_frac"])
-        along_int = sorted((r for r in rows if r["cos_frac"] == cos_fixed
-                            and r["rounding"] == rounding), key=lambda r: r["internal_frac"])
-        for column, (series, key) in enumerate(((along_cos, "cos_frac"),
-                                                (along_int, "internal_frac"))):
-            x = [r[key] for r in series]
-            top, bottom = axes[0, column], axes[1, column]
-            top.semilogy(x, [r["max_ulp"] for r in series], "o-", color=color, ms=3,
-                         label=f"max ulp, {rounding}")
-            top.semilogy(x, [max(r["mean_ulp"], 1e-6) for r in series], "s--", color=color,
-                         ms=3, label=f"mean ulp, {rounding}")
-            bottom.semilogy(x, [max(r["energy_max_deviation"], 1e-12) for r in series], "o-",
-                            color=color, ms=3, label=f"max |R_fixed - R|, {rounding}")
-            bottom.semilogy(x, [r["max_rel_core50"] for r in series], "^:", color=color,
-                            ms=3, label=f"max rel. error vs cos^n (core 0.5), {rounding}")
-    axes[0, 0].set_title(f"quantization vs cos fraction bits (internal {int_fixed})")
-    axes[0, 1].set_title(f"quantization vs internal fraction bits (cos {cos_fixed})")
-    axes[1, 0].set_title("energy deviation and approximation vs cos bits")
-    axes[1, 1].set_title("energy deviation and approximation vs internal bits")
-    for ax in axes.flat:
-        ax.axhline(1.0, color="grey", lw=0.6, ls=":")
-        ax.grid(True, which="both", lw=0.3)
-        ax.legend(fontsize=7)
-    axes[1, 0].set_xlabel("cos fraction bits")
-    axes[1, 1].set_xlabel("internal (squaring) fraction bits")
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.95, hspace=0.3, wspace=0.2)
-    images["sweep.png"] = _save(fig, os.path.join(plots, "sweep.png"))
-    return images
-
-
-def _plot_sweep_grid(rows, plots):
-    """Heatmaps over the whole grid of the largest quantization error and of the largest
-    energy deviation, one column per rounding."""
-    cos_fracs = sorted({r["cos_frac"] for r in rows})
-    internal_fracs = sorted({r["internal_frac"] for r in rows})
-
-    def edges(values):
-        step = (values[-1] - values[0]) / (len(values) - 1) if len(values) > 1 else 1
-        return values[0] - step / 2, values[-1] + step / 2
-
-    fig = _figure(10, 8)
-    axes = fig.subplots(2, 2)
-    for column, rounding in enumerate(("truncate", "nearest")):
-        for row, (key, label) in enumerate((("max_ulp", "log10 max ulp"),
-                                            ("energy_max_deviation",
-                                             "log10 max |R_fixed - R|"))):
-            ax = axes[row, column]
-            grid = np.full((len(cos_fracs), len(internal_fracs)), np.nan)
-            for r in rows:
-                if r["rounding"] == rounding:
-                    grid[cos_fracs.index(r["cos_frac"]),
-                         internal_fracs.index(r["internal_frac"])] = np.log10(
-                             max(r[key], 1e-12))
-            im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis",
-                           extent=(*edges(internal_fracs), *edges(cos_fracs)))
-            faithful = [(r["internal_frac"], r["cos_frac"]) for r in rows
-                        if r["rounding"] == rounding and r["faithful"]]
-            if row == 0 and faithful:
-                ax.plot(*zip(*faithful), "w.", ms=3, label="faithful (< 1 ulp)")
-                ax.legend(fontsize=7, loc="upper left")
-            fig.colorbar(im, ax=ax, label=label)
-            ax.set_title(f"{label}, {rounding}")
-            ax.set_xlabel("internal (squaring) fraction bits")
-            ax.set_ylabel("cos fraction bits")
-    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.07, top=0.95, hspace=0.3,
-                        wspace=0.25)
-    return {"sweep_grid.png": _save(fig, os.path.join(plots, "sweep_grid.png"))}
-
-
-def _plot_lobes(rows, plots):
-    fig = _figure(10, 8.5)
-    axes = fig.subplots(3, len(_LOBE_EXPONENTS))
-    for j, n in enumerate(_LOBE_EXPONENTS):
-        sel = [r for r in rows if r["n"] == n]
-        angle = [r["angle_deg"] for r in sel]
-        for lobe, style in (("blinn", "k-"), ("seed", "b--"), ("schlick", "r-."),
-                            ("unit", "g:")):
-            axes[0, j].plot(angle, [r[lobe] for r in sel], style, lw=1.2, label=lobe)
-        for lobe, style in (("seed", "b--"), ("schlick", "r-."), ("unit", "g:")):
-            axes[1, j].plot(angle, [r[lobe] - r["blinn"] for r in sel], style, lw=1.0,
-                            label=f"{lobe} - blinn")
-        axes[2, j].plot(angle, [r["unit"] - r["seed"] for r in sel], "g-", lw=0.8,
-                        label="unit - seed (quantization)")
-        axes[0, j].set_title(f"lobe, n = {n}")
-        axes[1, j].set_title(f"error against cos^n, n = {n}")
-        axes[2, j].set_title(f"unit against the float seed, n = {n}")
-        axes[2, j].set_xlabel("angle between N and H (degrees)")
-        for ax in axes[:, j]:
-            ax.grid(True, lw=0.3)
-            ax.legend(fontsize=7)
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.96, hspace=0.35, wspace=0.25)
-    return {"lobes.png": _save(fig, os.path.join(plots, "lobes.png"))}
-
-
-def _plot_energy(rows, findings, plots):
-    fig = _figure(10, 4.2)
-    axes = fig.subplots(1, 2)
-    for lobe, style in (("raw", "k:"), ("seed", "b-"), ("blinn", "r--"),
-                        ("blinn-exact", "m-."), ("corrected", "g-"), ("fixed", "c:")):
-        sel = [r for r in rows if r["lobe"] == lobe and r["incidence_deg"] == 0.0]
-        axes[0].semilogx([r["n"] for r in sel], [r["R"] for r in sel], style, lw=1.2,
-                         label=lobe)
-    axes[0].axhline(1.0, color="grey", lw=0.8)
-    axes[0].set_ylim(0.8, 1.1)
-    axes[0].set_title("R(n) at normal incidence (raw: mostly off scale)")
-    axes[0].set_xlabel("n")
-    n_pick = sorted({r["n"] for r in rows})
-    for n, style in ((n_pick[0], "-"), (min(n_pick, key=lambda v: abs(v - 18)), "--"),
-                     (n_pick[-1], ":")):
-        for lobe, color in (("seed", "b"), ("corrected", "g"), ("blinn-exact", "m")):
-            sel = [r for r in rows if r["lobe"] == lobe and r["n"] == n]
-            axes[1].plot([r["incidence_deg"] for r in sel], [r["R"] for r in sel],
-                         color + style, lw=1.0, label=f"{lobe}, n = {n:g}")
-    axes[1].axhline(1.0, color="grey", lw=0.8)
-    axes[1].set_title("R against incidence")
-    axes[1].set_xlabel("theta_L (degrees)")
-    for ax in axes:
-        ax.grid(True, which="both", lw=0.3)
-        ax.legend(fontsize=6)
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12, top=0.92, wspace=0.2)
-    return {"energy.png": _save(fig, os.path.join(plots, "energy.png"))}
-
-
-def _plot_opcounts(rows, plots):
-    fig = _figure(8, 3.6)
-    ax = fig.subplots()
-    kinds = ("multiplications", "squarings", "additions", "shifts", "comparisons",
-             "divisions", "transcendental")
-    x = np.arange(len(rows))
-    bottom = np.zeros(len(rows))
-    for kind in kinds:
-        values = np.array([r[kind] for r in rows], dtype=float)
-        ax.bar(x, values, bottom=bottom, label=kind)
-        bottom += values
-    ax.set_xticks(x, [r["formula"] for r in rows], rotation=20, fontsize=7)
-    ax.set_ylabel("operations per evaluation")
-    ax.set_title("operation counts (divisions and transcendentals are the expensive ones)")
-    ax.legend(fontsize=7)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.22, top=0.9)
-    return {"opcounts.png": _save(fig, os.path.join(plots, "opcounts.png"))}
-
-
-def _plot_renders(config, size, plots):
-    images = {}
-    stats = []
-    for n in RENDER_EXPONENTS:
-        fig = _figure(12, 5.2)
-        axes = fig.subplots(2, 5)
-        for row, (name, (normals, mask)) in enumerate(
-                (("sphere", render.sphere_normals(size)),
-                 ("close-up", render.closeup_normals(size, n)))):
-            spec = {lobe: render.specular(normals, float(n), lobe, config)
-                    for lobe in render.RENDER_LOBES}
-            for col, lobe in enumerate(render.RENDER_LOBES):
-                axes[row, col].imshow(render.shade(normals, mask, spec[lobe]), cmap="gray",
-                                      vmin=0, vmax=1, interpolation="nearest")
-                axes[row, col].set_title(f"{lobe}, {name}", fontsize=8)
-            for col, lobe in ((3, "unit"), (4, "schlick")):
-                err = np.where(mask, np.abs(spec[lobe] - spec["blinn"]), 0.0)
-                im = axes[row, col].imshow(err, cmap="magma", interpolation="nearest")
-                fig.colorbar(im, ax=axes[row, col], fraction=0.046)
-                axes[row, col].set_title(f"|{lobe} - blinn|, {name}", fontsize=8)
-                stats.append({"n": n, "view": name, "lobe": lobe,
-                              "max_abs": float(err.max()),
-                              "mean_abs": float(err[mask].mean())})
-        for ax in axes.flat:
-            ax.set_xticks([])
-            ax.set_yticks([])
-        fig.suptitle(f"specular exponent n = {n}")
-        fig.subplots_adjust(left=0.01, right=0.95, bottom=0.02, top=0.88, hspace=0.2, wspace=0.35)
-        name = f"render_n{n}.png"
-        images[name] = _save(fig, os.path.join(plots, name))
-    return images, stats
-
-
 def _table(rows, columns, formats=None):
     formats = formats or {}
     head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
@@ -433,9 +242,10 @@ def _table(rows, columns, formats=None):
     return f"<table><tr>{head}</tr>{''.join(body)}</table>"
 
 
-def _img(images, name):
-    data = base64.b64encode(images[name]).decode("ascii")
-    return f'<p><img alt="{name}" src="data:image/png;base64,{data}"></p>'
+def _img(name, data):
+    """An ``<img>`` with the PNG ``data`` embedded."""
+    encoded = base64.b64encode(data).decode("ascii")
+    return f'<p><img alt="{name}" src="data:image/png;base64,{encoded}"></p>'
 
 
 def _claims_html(f):
@@ -471,102 +281,181 @@ n = {f['smallest_b_a6']['n_max_R']:.3f};
 _STYLE = """body{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em;color:#222}
 table{border-collapse:collapse;font-size:12px;margin:0.5em 0}
 td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}th{background:#eee}
-img{max-width:100%}code{background:#f4f4f4}"""
+img{max-width:100%}code{background:#f4f4f4}summary{cursor:pointer}"""
 
 
-def _html(tables, images, render_stats):
+class ReportPage:
+    """The page being written: its plots folder, where each figure is saved once and from
+    which it is embedded.
+
+    Parameters
+    ----------
+    plots : str
+        The folder of the PNGs.
+    """
+
+    def __init__(self, plots):
+        self.plots = plots
+        self.images = {}
+
+    def figure(self, name, fig):
+        """Save the matplotlib figure ``fig`` as ``plots/NAME`` (closing it) and return the
+        ``<img>`` that embeds it."""
+        data = save_png(fig, os.path.join(self.plots, name))
+        self.images[name] = data
+        return _img(name, data)
+
+
+def _config_section(page, tables, plan, config):
+    return (f"<p><b>Configuration:</b> {html.escape(config.summary())}.</p>"
+            "<details><summary>Every field (JSON, also in <code>config.json</code>)</summary>"
+            f"<pre>{html.escape(config.to_json())}</pre></details>"
+            f"<p>Plan: {'quick' if tables['quick'] else 'full'}"
+            f"{', whole grid' if tables['grid'] else ''}.</p>")
+
+
+def _error_section(page, tables, plan, config):
     q = tables["quantization"]
+    return "\n".join([
+        "<h2>Error of the configuration</h2>",
+        "<h3>Quantization against the exact seed function</h3>",
+        _table([q], ["max_ulp", "mean_ulp", "faithful", "worst_cos_code", "worst_n_code",
+                     "inputs", "evaluated", "exhaustive"]),
+        "<p>Errors in ulp, the output's LSB. Every input when <code>exhaustive</code> is true "
+        "(the lit inputs evaluated, the rest equal to one of them or exactly 0).</p>",
+        "<h3>Approximation against float Blinn cos^n</h3>",
+        "<p>Exponents: the integers 1 to 100 and every fifth one to 1000 within the range "
+        "shown (the quick plan: the sweep's exponents); cos: every code "
+        "in [0, 1] or a jittered regular stride (<code>all_cos_codes</code>). Absolute errors "
+        "(<code>max_abs</code>, <code>rms</code>) are in the lobe's value (1 at the peak); RMS "
+        "is uniform in c over [0, 1]. Relative errors (fractions, not %) inside the highlight "
+        "core where cos^n &gt;= 0.5 and &gt;= 0.1. <code>unit</code> is the bit-accurate "
+        "datapath; the others are float.</p>",
+        _table(tables["approximation"], ["n_range", "lobe", "max_abs", "rms",
+                                         "max_rel_core50", "max_rel_core10", "worst_n",
+                                         "worst_cos", "inputs", "all_cos_codes"]),
+        "<h3>Lobe shapes and their errors</h3>",
+        page.figure("lobes.png", lobes_figure(tables["lobes"], config.out.fmt.lsb))])
+
+
+def _energy_section(page, tables, plan, config):
     f = tables["energy_findings"]
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>fxshade report"
-             f"</title><style>{_STYLE}</style></head><body>",
-             "<h1>fxshade report</h1>",
-             "<p>Configuration (JSON):</p><pre>"
-             f"{html.escape(json.dumps(tables['config'], sort_keys=True))}</pre>",
-             f"<p>Plan: {'quick' if tables['quick'] else 'full'}"
-             f"{', whole grid' if tables['grid'] else ''}.</p>",
-             "<h2>Error of the configuration</h2>",
-             "<h3>Quantization against the exact seed function</h3>",
-             _table([q], ["max_ulp", "mean_ulp", "faithful", "worst_cos_code", "worst_n_code",
-                          "inputs", "evaluated", "exhaustive"]),
-             "<p>Every input when <code>exhaustive</code> is true (the lit inputs evaluated, "
-             "the rest equal to one of them or exactly 0).</p>",
-             "<h3>Approximation against float Blinn cos^n</h3>",
-             "<p>Exponents: the integers 1 to 100 and every fifth one to 1000 within the range "
-             "shown (the quick plan: the sweep's exponents); cos: every code "
-             "in [0, 1] or a jittered regular stride (<code>all_cos_codes</code>). RMS is "
-             "uniform in c over [0, 1]. Relative errors inside the highlight core where "
-             "cos^n &gt;= 0.5 and &gt;= 0.1. <code>unit</code> is the bit-accurate datapath; "
-             "the others are float.</p>",
-             _table(tables["approximation"], ["n_range", "lobe", "max_abs", "rms",
-                                              "max_rel_core50", "max_rel_core10", "worst_n",
-                                              "worst_cos", "inputs", "all_cos_codes"]),
-             "<h3>Lobe shapes and their errors</h3>", _img(images, "lobes.png"),
-             "<h2>Energy</h2>",
-             "<p>R(n, theta_L) = integral of f(n, N.H) (N.V) over the hemisphere of V, by a "
-             "quadrature over H exact in azimuth and Gauss-Legendre in N.H on pieces cut at "
-             "the horizon and lobe scales. The fixed-point lobe (<code>fixed</code>: geometry "
-             "cos rounded to the input format, bit-accurate unit, corrected factor) is "
-             "integrated exactly as a staircase. Convergence (largest change when the nodes "
-             "per piece double):</p>",
-             _table(tables["quadrature"], ["lobe", "nodes", "max_change_on_doubling"],
-                    {"max_change_on_doubling": "{:.2e}"}),
-             "<p>For these H-based lobes (no Fresnel, masking or 1/(N.L)) the reflected lobe "
-             "has N.V about cos(theta_L) and a Jacobian of about cos(theta_L), so R falls "
-             "roughly as cos^2(theta_L) for narrow lobes and part of a broad lobe drops "
-             "below the horizon: R &lt;= 1 binds near normal incidence, and the checks take "
-             "the maximum over every incidence of the grid "
-             f"({f['incidence_grid_deg'][0]:g} to {f['incidence_grid_deg'][-1]:g} degrees) "
-             f"and n = {f['n_grid'][0]:g} to {f['n_grid'][1]:g} ({f['n_grid'][2]} values), "
-             "refined over real n.</p>",
-             _claims_html(f), _img(images, "energy.png"),
-             "<h3>Claims at each incidence</h3>",
-             _table(f["per_incidence"], ["incidence_deg", "raw_max_R", "raw_n_above_1",
-                                         "seed_max_R", "seed_n_above_1"]),
-             "<h2>Error against bit width</h2>",
-             "<p>Each point: the configuration with those cos and internal (squaring) "
-             "fraction bits, exact t, a 16-fraction-bit output and no hardware normalization. "
-             "Quantization: every input when at most 2^23 are lit (<code>quant_exhaustive"
-             "</code>), else a sample of 2^21 lit inputs (2^18 for configurations too wide "
-             "for int64) stratified by n. Approximation: the unit against cos^n over the "
-             f"sweep's {len(SWEEP_EXPONENTS)} exponents (1 to 16, then log-spaced to 1000) "
-             "and at most 2^14 + 1 cos codes (2^12 + 1 beyond int64). Energy: largest "
-             "|R_fixed - R_corrected| (the raw unit times the corrected factor against the "
-             "float corrected lobe) over n in "
-             f"{html.escape(str(ENERGY_EXPONENTS))} at theta_L = "
-             f"{', '.join(f'{t:g}' for t in ENERGY_INCIDENCES)} degrees.</p>",
-             _img(images, "sweep.png"),
-             _img(images, "sweep_grid.png") if "sweep_grid.png" in images else "",
-             _table(tables["sweep"], ["cos_frac", "internal_frac", "rounding", "max_ulp",
-                                      "mean_ulp", "faithful", "quant_exhaustive", "max_abs",
-                                      "rms", "max_rel_core50", "max_rel_core10",
-                                      "energy_max_deviation", "energy_max_R"],
-                    {"max_ulp": "{:.4g}", "mean_ulp": "{:.3g}", "max_abs": "{:.4g}",
-                     "rms": "{:.3g}", "max_rel_core50": "{:.3g}", "max_rel_core10": "{:.3g}",
-                     "energy_max_deviation": "{:.2e}", "energy_max_R": "{:.6f}"}),
-             "<h2>Operation counts: seed against Schlick</h2>",
-             _table(tables["opcounts"], ["formula", "multiplications", "squarings",
-                                         "additions", "shifts", "comparisons", "divisions",
-                                         "transcendental", "note"]),
-             _img(images, "opcounts.png"),
-             "<h2>Rendered highlights</h2>",
-             "<p>Orthographic view, directional light; specular term of float Blinn, the "
-             "bit-accurate unit (raw output, geometry cos rounded to the input format) and "
-             "Schlick, with |lobe - Blinn| heatmaps.</p>",
-             _table(render_stats, ["n", "view", "lobe", "max_abs", "mean_abs"])]
-    parts += [_img(images, f"render_n{n}.png") for n in RENDER_EXPONENTS]
-    parts.append("</body></html>\n")
+    return "\n".join([
+        "<h2>Energy</h2>",
+        "<p>R(n, theta_L), the fraction of the incident energy reflected, = integral of "
+        "f(n, N.H) (N.V) over the hemisphere of V, by a quadrature over H exact in azimuth "
+        "and Gauss-Legendre in N.H on pieces cut at the horizon and lobe scales. The "
+        "fixed-point lobe (<code>fixed</code>: geometry cos rounded to the input format, "
+        "bit-accurate unit, corrected factor) is integrated exactly as a staircase. "
+        "Convergence (largest change when the nodes per piece double):</p>",
+        _table(tables["quadrature"], ["lobe", "nodes", "max_change_on_doubling"],
+               {"max_change_on_doubling": "{:.2e}"}),
+        "<p>For these H-based lobes (no Fresnel, masking or 1/(N.L)) the reflected lobe "
+        "has N.V about cos(theta_L) and a Jacobian of about cos(theta_L), so R falls "
+        "roughly as cos^2(theta_L) for narrow lobes and part of a broad lobe drops "
+        "below the horizon: R &lt;= 1 binds near normal incidence, and the checks take "
+        "the maximum over every incidence of the grid "
+        f"({f['incidence_grid_deg'][0]:g} to {f['incidence_grid_deg'][-1]:g} degrees) "
+        f"and n = {f['n_grid'][0]:g} to {f['n_grid'][1]:g} ({f['n_grid'][2]} values), "
+        "refined over real n.</p>",
+        _claims_html(f), page.figure("energy.png", energy_figure(tables["energy"])),
+        "<h3>Claims at each incidence</h3>",
+        _table(f["per_incidence"], ["incidence_deg", "raw_max_R", "raw_n_above_1",
+                                    "seed_max_R", "seed_n_above_1"])])
+
+
+def _sweep_section(page, tables, plan, config):
+    _, _, cos_held, internal_held = plan.axes()
+    parts = [
+        "<h2>Error against bit width</h2>",
+        "<p>Each point: the configuration with those cos and internal (squaring) "
+        "fraction bits, exact t, a 16-fraction-bit output and no hardware normalization. "
+        "Quantization, in output ulp: every input when at most 2^23 are lit "
+        "(<code>quant_exhaustive</code>), else a sample of 2^21 lit inputs (2^18 for "
+        "configurations too wide for int64) stratified by n. Approximation, relative: the "
+        f"unit against cos^n over the sweep's {len(SWEEP_EXPONENTS)} exponents (1 to 16, "
+        "then log-spaced to 1000) and at most 2^14 + 1 cos codes (2^12 + 1 beyond int64). "
+        "Energy, absolute: largest |R_fixed - R_corrected| (the raw unit times the corrected "
+        "factor against the float corrected lobe) over n in "
+        f"{html.escape(str(ENERGY_EXPONENTS))} at theta_L = "
+        f"{', '.join(f'{t:g}' for t in ENERGY_INCIDENCES)} degrees.</p>",
+        page.figure("sweep.png", sweep_figure(tables["sweep"], cos_held, internal_held))]
+    if plan.grid:
+        parts.append(page.figure("sweep_grid.png", sweep_grid_figure(tables["sweep"])))
+    parts.append(_table(tables["sweep"], [
+        "cos_frac", "internal_frac", "rounding", "max_ulp", "mean_ulp", "faithful",
+        "quant_exhaustive", "max_abs", "rms", "max_rel_core50", "max_rel_core10",
+        "energy_max_deviation", "energy_max_R"],
+        {"max_ulp": "{:.4g}", "mean_ulp": "{:.3g}", "max_abs": "{:.4g}", "rms": "{:.3g}",
+         "max_rel_core50": "{:.3g}", "max_rel_core10": "{:.3g}",
+         "energy_max_deviation": "{:.2e}", "energy_max_R": "{:.6f}"}))
     return "\n".join(parts)
+
+
+def _opcount_section(page, tables, plan, config):
+    model = tables["opcost_model"]
+    costs = operation_costs(model["target"], model["width"])
+    return "\n".join([
+        "<h2>Operations and their hardware cost: seed against Schlick</h2>",
+        "<p>Operations per evaluation, and what they cost by a stated model "
+        f"(<code>luts</code>, <code>dsps</code>): {html.escape(model['words'])}. A division "
+        "costs as many LUT sites as dozens of additions, and a multiplication a DSP block: "
+        "counting operations alone would rank Schlick's quotient cheapest. Registers are "
+        "not counted; <code>fxshade compare</code> measures synthesized designs.</p>",
+        _table(tables["opcounts"], ["formula", "multiplications", "squarings", "additions",
+                                    "shifts", "comparisons", "divisions", "transcendental",
+                                    "luts", "dsps", "note"]),
+        page.figure("opcounts.png", opcount_figure(tables["opcounts"], costs,
+                                                   model["words"]))])
+
+
+def _render_section(page, tables, plan, config):
+    views = render_errors(config, plan.image_size(), RENDER_EXPONENTS)
+    stats = [{"n": n, "view": view, "lobe": lobe, "max_abs": float(errors[lobe].max()),
+              "mean_abs": float(errors[lobe][mask].mean())}
+             for n, entries in views.items() for view, _, mask, _, errors in entries
+             for lobe in ("unit", "schlick")]
+    tables["renders"] = stats
+    error_max = max(row["max_abs"] for row in stats)
+    return "\n".join([
+        "<h2>Rendered highlights</h2>",
+        "<p>Orthographic view, directional light; specular term of float Blinn, the "
+        "bit-accurate unit (raw output, geometry cos rounded to the input format) and "
+        "Schlick, with |lobe - Blinn| heatmaps (absolute, in the specular term whose peak is "
+        f"1). Every heatmap of every n shares one log colour scale from "
+        f"{RENDER_ERROR_FLOOR:g} (and below) to {error_max:.3g}.</p>",
+        _table(stats, ["n", "view", "lobe", "max_abs", "mean_abs"]),
+        *(page.figure(f"render_n{n}.png", render_figure(n, views[n], error_max))
+          for n in RENDER_EXPONENTS)])
+
+
+#: The sections of the page, in order. Each is called as ``section(page, tables, plan,
+#: config)`` with the :class:`ReportPage`, the tables of :func:`compute_tables`, the
+#: :class:`ReportPlan` and the configuration, and returns its HTML; a section that computes a
+#: table of its own adds it to ``tables`` (it is then written to ``tables.json``, and as CSV
+#: if its name is in :data:`CSV_TABLES`). One more section is one more entry here.
+SECTIONS = (_config_section, _error_section, _energy_section, _sweep_section,
+            _opcount_section, _render_section)
+
+#: The tables also written as ``NAME.csv``.
+CSV_TABLES = ("sweep", "energy", "approximation", "lobes", "opcounts", "renders")
+
+#: The plots of the page (``sweep_grid.png`` only with ``plan.grid``).
+PLOTS = ("sweep.png", "lobes.png", "energy.png", "opcounts.png",
+         *(f"render_n{n}.png" for n in RENDER_EXPONENTS))
+
+
+def _html(body):
+    return "\n".join(["<!DOCTYPE html><html><head><meta charset='utf-8'><title>fxshade "
+                      f"report</title><style>{_STYLE}</style></head><body>",
+                      "<h1>fxshade report</h1>", *body, "</body></html>\n"])
 
 
 def output_files(out_dir, plan=ReportPlan()):
     """The paths of every file :func:`build_report` writes into ``out_dir``."""
-    plots = ["sweep.png", "lobes.png", "energy.png", "opcounts.png",
-             *(f"render_n{n}.png" for n in RENDER_EXPONENTS)]
-    if plan.grid:
-        plots.append("sweep_grid.png")
-    names = ["report.html", "tables.json",
-             *(f"{name}.csv" for name in ("sweep", "energy", "approximation", "lobes",
-                                          "opcounts", "renders"))]
+    plots = list(PLOTS) + (["sweep_grid.png"] if plan.grid else [])
+    names = ["report.html", "tables.json", "config.json",
+             *(f"{name}.csv" for name in CSV_TABLES)]
     return ([os.path.join(out_dir, name) for name in names]
             + [os.path.join(out_dir, "plots", name) for name in plots])
 
@@ -575,9 +464,10 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True, jobs
     """Compute and write the report into ``out_dir`` (created if needed); ``jobs`` as for
     :func:`compute_tables`.
 
-    Writes ``report.html`` (self-contained), ``tables.json`` (every table), CSVs
-    ``sweep.csv``, ``energy.csv``, ``approximation.csv``, ``lobes.csv``, ``opcounts.csv``,
-    ``renders.csv`` and ``plots/*.png``.
+    Writes ``report.html`` (self-contained), ``tables.json`` (every table),
+    ``config.json`` (the configuration, as ``--config`` reads it), CSVs ``sweep.csv``,
+    ``energy.csv``, ``approximation.csv``, ``lobes.csv``, ``opcounts.csv``, ``renders.csv``
+    and ``plots/*.png``.
 
     Returns
     -------
@@ -597,20 +487,14 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True, jobs
 
 
 def _write_report(out_dir, plots, tables, plan, config):
-    images = {}
-    _, _, cos_held, internal_held = plan.axes()
-    images.update(_plot_sweep(tables["sweep"], plots, cos_held, internal_held))
-    if plan.grid:
-        images.update(_plot_sweep_grid(tables["sweep"], plots))
-    images.update(_plot_lobes(tables["lobes"], plots))
-    images.update(_plot_energy(tables["energy"], tables["energy_findings"], plots))
-    images.update(_plot_opcounts(tables["opcounts"], plots))
-    render_images, render_stats = _plot_renders(config, plan.image_size(), plots)
-    images.update(render_images)
-    tables["renders"] = render_stats
-    for name in ("sweep", "energy", "approximation", "lobes", "opcounts", "renders"):
+    page = ReportPage(plots)
+    body = [section(page, tables, plan, config) for section in SECTIONS]
+    for name in CSV_TABLES:
         _write_csv(os.path.join(out_dir, f"{name}.csv"), tables[name])
     _write_json(os.path.join(out_dir, "tables.json"), tables)
-    page = _html(tables, images, render_stats)
-    atomic_write(os.path.join(out_dir, "report.html"), lambda file: file.write(page),
+    text = config.to_json()
+    atomic_write(os.path.join(out_dir, "config.json"), lambda file: file.write(text),
+                 encoding="utf-8")
+    document = _html(body)
+    atomic_write(os.path.join(out_dir, "report.html"), lambda file: file.write(document),
                  encoding="utf-8")

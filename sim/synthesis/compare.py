@@ -21,6 +21,10 @@ cell, or a :class:`~fxshade.hdl.baselines.PipelinedDivider` module (a module nam
 ``$div`` cell: the check there is that exactly one divider module is present and that it
 holds one trial subtraction (``$sub`` cell) per quotient bit. The lobe units must have
 neither.
+
+A design with more DSP blocks than the device has is placed on a larger one by the command;
+its row says so (``larger_device``, ``device``), the table marks its device and names it below,
+and the chart draws its cost and Fmax hatched and labelled with its part.
 """
 
 import csv
@@ -34,16 +38,17 @@ from fxshade.model import blinn
 from fxshade.sim.files import atomic_files, make_folders
 from fxshade.sim.synthesis.synth import netlist_cells
 
-__all__ = ["DIVISION_CELLS", "COLUMNS", "OUTPUT_FILES", "error_sampling", "error_metrics",
-           "division_check", "division_verdict", "compute_ratios", "logic_note",
-           "write_outputs"]
+__all__ = ["DIVISION_CELLS", "COLUMNS", "OUTPUT_FILES", "PLOT_PANELS", "error_sampling",
+           "error_metrics", "division_check", "division_verdict", "compute_ratios",
+           "logic_note", "larger_device_note", "write_outputs", "plot_figure"]
 
 
 #: Yosys cells that are a division (or a power) in themselves.
 DIVISION_CELLS = ("$div", "$mod", "$divfloor", "$modfloor", "$pow")
 
 #: Columns of the table, in order.
-COLUMNS = ("design", "description", "multipliers", "device", "max_abs_err", "rms_err",
+COLUMNS = ("design", "description", "multipliers", "device", "larger_device", "max_abs_err",
+           "rms_err",
            "max_err_lsb", "max_impl_err_lsb",
            "luts", "carry", "logic", "ffs", "logic_plus_ffs", "dsps", "latency_cycles",
            "fmax_mhz", "division_cells", "divider_modules", "divider_stages", "notes")
@@ -146,11 +151,31 @@ def logic_note(target):
 def _format(value):
     if value is None:
         return ""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
     if isinstance(value, float):
         return f"{value:.4g}"
     if isinstance(value, list):
         return "; ".join(value)
     return str(value)
+
+
+def _markdown_cell(row, column):
+    text = _format(row.get(column))
+    if column == "device" and row.get("larger_device"):
+        return f"**{text}** (larger device)"
+    return text
+
+
+def larger_device_note(rows, meta):
+    """A sentence naming the designs placed on a larger device than ``meta['device']``, or
+    None."""
+    moved = [row for row in rows if row.get("larger_device")]
+    if not moved:
+        return None
+    names = ", ".join(f"{row['design']} (on {row.get('device')})" for row in moved)
+    return (f"Placed on a larger device, because they do not fit {meta['device']}: {names}. "
+            f"Their cost and Fmax are those of the larger part.")
 
 
 def write_outputs(rows, ratios, meta, output):
@@ -169,7 +194,9 @@ def write_outputs(rows, ratios, meta, output):
              "| " + " | ".join(COLUMNS[:-1]) + " |",
              "|" + "---|" * (len(COLUMNS) - 1)]
     for row in rows:
-        lines.append("| " + " | ".join(_format(row.get(c)) for c in COLUMNS[:-1]) + " |")
+        lines.append("| " + " | ".join(_markdown_cell(row, c) for c in COLUMNS[:-1]) + " |")
+    if larger_device_note(rows, meta):
+        lines += ["", larger_device_note(rows, meta)]
     if meta.get("logic_note"):
         lines += ["", meta["logic_note"]]
     measured = [info for info in ratios.values() if info["value"] is not None]
@@ -196,29 +223,71 @@ def write_outputs(rows, ratios, meta, output):
             file.write(content)
 
 
+#: The panels of compare.png: title, column, axis label, log scale, whether the value
+#: depends on the device (and so is marked for a design placed on a larger one).
+PLOT_PANELS = (
+    ("max |error| against Blinn", "max_err_lsb", "max |error| (output LSB)", True, False),
+    ("LUT sites + flip-flops", "logic_plus_ffs", "LUT sites + FFs (count)", False, True),
+    ("DSP blocks", "dsps", "DSP blocks (count)", False, True),
+    ("Fmax after place and route", "fmax_mhz", "Fmax (MHz)", False, True))
+
+
 def _plot(rows, meta):
-    """compare.png, as bytes."""
-    from fxshade.sim.reports.report import pyplot
+    """compare.png, as bytes (:func:`plot_figure`)."""
+    from fxshade.sim.reports.figures import png_bytes
+    return png_bytes(plot_figure(rows, meta))
+
+
+def plot_figure(rows, meta):
+    """The figure of compare.png: one panel per :data:`PLOT_PANELS`; in the panels whose
+    value depends on the device, a design placed on a larger device (``larger_device``) is
+    drawn hatched in another colour and labelled with its part; a value not measured is
+    written as such."""
+    from fxshade.sim.reports.figures import pyplot
     plt = pyplot()
     names = [row["design"] for row in rows]
-    panels = [("max |error| vs Blinn", "max_abs_err", True),
-              ("LUT sites + FFs", "logic_plus_ffs", False),
-              ("DSP blocks", "dsps", False), ("Fmax (MHz)", "fmax_mhz", False)]
-    figure, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.6))
-    for axis, (title, key, log) in zip(axes, panels):
+    figure, axes = plt.subplots(1, len(PLOT_PANELS), figsize=(4.2 * len(PLOT_PANELS), 4.2),
+                                dpi=100)
+    moved = [bool(row.get("larger_device")) for row in rows]
+    for axis, (title, key, label, log, on_device) in zip(axes, PLOT_PANELS):
         values = [row.get(key) for row in rows]
-        heights = [0 if value is None else value for value in values]
-        bars = axis.bar(names, heights, color="tab:blue")
-        for bar, value in zip(bars, values):
+        measured = [value for value in values if value is not None and value > 0]
+        floor = min(measured) / 10 if log and measured else 0
+        heights = [floor if value is None else value for value in values]
+        marked = [m and on_device for m in moved]
+        bars = axis.bar(names, heights, color=["tab:orange" if m else "tab:blue"
+                                               for m in marked])
+        for bar, value, larger, row in zip(bars, values, marked, rows):
             if value is None:
-                bar.set_hatch("//")
-        if log and any(h > 0 for h in heights):
+                bar.set_height(0)
+                axis.annotate("not measured", (bar.get_x() + bar.get_width() / 2, 0),
+                              xycoords=("data", "axes fraction"), xytext=(0, 3),
+                              textcoords="offset points", ha="center",
+                              va="bottom", rotation=90, fontsize=7, color="grey")
+            elif larger:
+                bar.set_hatch("xx")
+                axis.annotate(f"on {row.get('device', '?').split()[0]}",
+                              (bar.get_x() + bar.get_width() / 2, value), xytext=(0, 2),
+                              textcoords="offset points", ha="center", va="bottom",
+                              fontsize=7)
+        if log and measured:
             axis.set_yscale("log")
+            axis.set_ylim(floor, max(measured) * 4)
+        elif measured:
+            axis.set_ylim(0, max(measured) * 1.12)
         axis.set_title(title)
+        axis.set_ylabel(label)
+        axis.grid(True, axis="y", lw=0.3)
         axis.tick_params(axis="x", rotation=45)
-    figure.suptitle(f"fxshade designs at matched formats, {meta['device']}")
-    figure.tight_layout()
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
-    plt.close(figure)
-    return buffer.getvalue()
+    title = f"fxshade designs at matched formats on {meta['device']}"
+    if any(moved):
+        from matplotlib.patches import Patch
+        larger = sorted({row.get("device", "?") for row, m in zip(rows, moved) if m})
+        title += f"; hatched orange: did not fit, placed on {', '.join(larger)}"
+        figure.legend(handles=[Patch(facecolor="tab:blue", label=meta["device"]),
+                               Patch(facecolor="tab:orange", hatch="xx",
+                                     label=f"larger device: {', '.join(larger)}")],
+                      fontsize=8, loc="lower center", ncol=2)
+    figure.suptitle(title, fontsize=10)
+    figure.subplots_adjust(left=0.05, right=0.99, bottom=0.3, top=0.85, wspace=0.3)
+    return figure
