@@ -331,7 +331,7 @@ def test_interrupted_report_leaves_no_folders(tmp_path, monkeypatch):
     def interrupted(*args):
         raise KeyboardInterrupt
     monkeypatch.setattr(report, "compute_tables", tables)
-    monkeypatch.setattr(report, "_plot_sweep", interrupted)
+    monkeypatch.setattr(report, "SECTIONS", (interrupted,))
     assert main(["report", "--no-progress", "-o", str(tmp_path / "r")]) == 130
     assert os.listdir(tmp_path) == []
 

@@ -88,7 +88,8 @@ def test_quick_report_page_states_the_configuration_in_words(quick_report):
     assert f"<b>Configuration:</b> {summary}.</p>" in page
     # The full JSON is folded away, not a line of its own.
     details = page[page.index("<details>"):page.index("</details>")]
-    assert "&quot;frac_bits&quot;: 16" in details and len(summary) < 120
+    assert '"frac_bits": 16' in details and len(summary) < 120
+    assert tables["config_summary"] == summary
     assert "Configuration (JSON)" not in page
     # The operation counts carry their cost; Schlick's division makes it the costliest in
     # LUT sites of the division-free lobes and Schlick.

@@ -183,9 +183,9 @@ def lobes_figure(rows, out_lsb):
         axes[1, j].set_title(f"error against Blinn cos^n, n = {n}")
         axes[2, j].set_title(f"datapath rounding, n = {n}")
         axes[2, j].set_xlabel("angle between N and H (degrees)")
-        for ax in axes[:, j]:
+        for ax, where in zip(axes[:, j], ("upper right", "best", "upper right")):
             ax.grid(True, lw=0.3)
-            ax.legend(fontsize=7, loc="upper right")
+            ax.legend(fontsize=7, loc=where)
     for j in range(len(LOBE_EXPONENTS)):
         axes[0, j].set_ylabel("lobe value (1 at the peak)")
         axes[1, j].set_ylabel("lobe - cos^n (absolute)")

@@ -158,10 +158,10 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None, *, 
     Returns
     -------
     dict
-        ``config``, ``quantization``, ``approximation``, ``energy_findings``, ``energy``,
-        ``quadrature``, ``lobes``, ``sweep``, ``opcounts`` (with their cost, ``luts`` and
-        ``dsps``, by the model ``opcost_model``: :mod:`fxshade.sim.reports.opcost`) and
-        ``opcost_model``.
+        ``config``, ``config_summary`` (:meth:`DatapathConfig.summary`), ``quick``, ``grid``,
+        ``quantization``, ``approximation``, ``energy_findings``, ``energy``, ``quadrature``,
+        ``lobes``, ``sweep``, ``opcounts`` (with their cost, ``luts`` and ``dsps``, by the
+        model ``opcost_model``: :mod:`fxshade.sim.reports.opcost`) and ``opcost_model``.
     """
     config = DatapathConfig() if config is None else config
     if config.n_const is not None or config.n.max_value < 1000:
@@ -174,7 +174,8 @@ def compute_tables(plan=ReportPlan(), config=None, progress=True, jobs=None, *, 
         bar = progress_bar(4, "fxshade report", unit="stage", enabled=progress)
     try:
         bar.set_postfix_str("error")
-        tables = {"config": config.to_dict(), "quick": plan.quick, "grid": plan.grid}
+        tables = {"config": config.to_dict(), "config_summary": config.summary(),
+                  "quick": plan.quick, "grid": plan.grid}
         tables["quantization"] = quantization_error(config).to_dict()
         tables["approximation"] = _approximation_rows(config, plan.metric_exponents(),
                                                       plan.metric_cos_codes())
@@ -307,11 +308,17 @@ class ReportPage:
 
 
 def _config_section(page, tables, plan, config):
+    cos_fracs, internal_fracs, cos_held, internal_held = plan.axes()
+    sweep = (f"every combination of cos bits {min(cos_fracs)}-{max(cos_fracs)} and internal "
+             f"bits {min(internal_fracs)}-{max(internal_fracs)}" if plan.grid else
+             f"cos bits {min(cos_fracs)}-{max(cos_fracs)} at {internal_held} internal bits and "
+             f"internal bits {min(internal_fracs)}-{max(internal_fracs)} at {cos_held} cos "
+             f"bits")
     return (f"<p><b>Configuration:</b> {html.escape(config.summary())}.</p>"
             "<details><summary>Every field (JSON, also in <code>config.json</code>)</summary>"
-            f"<pre>{html.escape(config.to_json())}</pre></details>"
-            f"<p>Plan: {'quick' if tables['quick'] else 'full'}"
-            f"{', whole grid' if tables['grid'] else ''}.</p>")
+            f"<pre>{html.escape(config.to_json(), quote=False)}</pre></details>"
+            f"<p>Plan: {'quick' if plan.quick else 'full'}; sweep over {sweep}, both "
+            f"roundings; renders of {plan.image_size()} pixels.</p>")
 
 
 def _error_section(page, tables, plan, config):
