@@ -125,6 +125,8 @@ def sweep_grid_figure(rows):
 
     fig = new_figure(10, 8)
     axes = fig.subplots(2, 2)
+    fig.subplots_adjust(left=0.07, right=0.84, bottom=0.07, top=0.92, hspace=0.35,
+                        wspace=0.25)
     for row, (key, label, floor) in enumerate(
             (("max_ulp", "max quantization error (output ulp)", 1e-3),
              ("energy_max_deviation", "max |R_fixed - R_corrected| (absolute)", 1e-12))):
@@ -151,10 +153,10 @@ def sweep_grid_figure(rows):
             ax.set_title(f"{rounding}: {label}", fontsize=8)
             ax.set_xlabel("internal (squaring) fraction bits")
             ax.set_ylabel("cos fraction bits")
-        fig.colorbar(image, ax=list(axes[row]), label=f"{label}\n(one scale for the row)")
+        box = axes[row, 1].get_position()
+        fig.colorbar(image, cax=fig.add_axes((0.87, box.y0, 0.018, box.height)),
+                     label=f"{label}\n(one scale for the row)")
     fig.suptitle("each row: both roundings on one shared log colour scale")
-    fig.subplots_adjust(left=0.07, right=0.84, bottom=0.07, top=0.92, hspace=0.35,
-                        wspace=0.25)
     return fig
 
 
