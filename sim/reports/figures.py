@@ -41,9 +41,10 @@ def pyplot():
 
 def new_figure(width=7.5, height=4.2):
     """A figure of the report's style (``width`` x ``height`` inches at 90 dpi)."""
-    # Margins are set by hand: tight_layout on log axes costs seconds per figure.
+    # Margins are set by hand: tight_layout on log axes costs seconds per figure; and so is
+    # the titles' height (matplotlib would measure every tick label to place them).
     plt = pyplot()
-    plt.rcParams.update({"font.size": 9, "svg.hashsalt": "fxshade"})
+    plt.rcParams.update({"font.size": 9, "svg.hashsalt": "fxshade", "axes.titley": 1.0})
     return plt.figure(figsize=(width, height), dpi=90)
 
 
@@ -185,9 +186,11 @@ def lobes_figure(rows, out_lsb):
         axes[1, j].set_title(f"error against Blinn cos^n, n = {n}")
         axes[2, j].set_title(f"datapath rounding, n = {n}")
         axes[2, j].set_xlabel("angle between N and H (degrees)")
-        for ax, where in zip(axes[:, j], ("upper right", "best", "upper right")):
+        low, high = axes[1, j].get_ylim()
+        axes[1, j].set_ylim(low, high + 0.45 * (high - low))  # room for the legend
+        for ax in axes[:, j]:
             ax.grid(True, lw=0.3)
-            ax.legend(fontsize=7, loc=where)
+            ax.legend(fontsize=7, loc="upper right")
     for j in range(len(LOBE_EXPONENTS)):
         axes[0, j].set_ylabel("lobe value (1 at the peak)")
         axes[1, j].set_ylabel("lobe - cos^n (absolute)")
