@@ -132,3 +132,30 @@ def test_a_design_on_a_larger_device_is_marked_in_table_and_chart(tmp_path):
         assert ("on LFE5U-85F-6" in texts) == on_device
     # The multiplier has no model, so no error: said, not drawn as a zero.
     assert "not measured" in [text.get_text() for text in figure.axes[0].texts]
+
+
+def test_compare_command_marks_a_design_moved_to_a_larger_device(capsys, tmp_path,
+                                                                 monkeypatch):
+    """The command's own fallback (synthesis replaced by a stand-in that reports too many
+    DSP blocks for the first device, as a real run of pow on the LFE5U-25F does)."""
+    import fxshade.sim.cli.compare as command
+    from fxshade.sim.cli import main
+    from fxshade.sim.synthesis.synth import SynthResult
+    devices = []
+
+    def synthesize(verilog, top, device, workdir, **kwargs):
+        devices.append(device.describe())
+        placed = len(devices) > 1
+        return SynthResult(top=top, target="ecp5", device=device.describe(), luts=10,
+                           carry=2, ffs=5, dsps=40, logic=14, cells={}, other={},
+                           fmax_mhz=100.0 if placed else None,
+                           notes=[] if placed else ["not placed"])
+    monkeypatch.setattr(command, "synthesize", synthesize)
+    assert main(["compare", *SMALL_FLAGS, "--designs", "lobe", "-o", str(tmp_path)]) == 0
+    assert devices == ["LFE5U-25F-6 CABGA256", "LFE5U-85F-6 CABGA381"]
+    row = json.loads((tmp_path / "compare.json").read_text())["rows"][0]
+    assert row["larger_device"] is True and row["device"] == "LFE5U-85F-6 CABGA381"
+    out = capsys.readouterr().out
+    assert "**LFE5U-85F-6 CABGA381** (larger device)" in out
+    assert "Placed on a larger device, because they do not fit LFE5U-25F-6 CABGA256: lobe" \
+        in out
