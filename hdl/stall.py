@@ -30,9 +30,9 @@ from amaranth.lib import memory
 __all__ = ["registered_enable", "skid_output", "credit_capacity", "CREDIT_LATENCY",
            "credit_output"]
 
-#: Clock edges that :func:`credit_output` adds to a free-running pipeline's latency: the FIFO's
-#: write and its output register.
-CREDIT_LATENCY = 2
+#: Clock edges that :func:`credit_output` adds to a free-running pipeline's latency: its output
+#: register.
+CREDIT_LATENCY = 1
 
 
 def registered_enable(name="pipe_en"):
@@ -91,10 +91,12 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     ``capacity``. ``room`` comes from a counter, a register: the output's ``ready`` reaches
     no clock enable and no ``ready`` of the input in the same cycle.
 
-    The FIFO is first-word-fall-through with a registered head: a sample written on one edge
-    is read (asynchronously, so LUT RAM or flip-flops, never the slow output of a block RAM)
-    into the head on the next, :data:`CREDIT_LATENCY` edges in all; the stream's rules hold
-    (the head holds its valid bit and payload until taken).
+    The output is a register, the FIFO's head: a sample enters it straight from the last
+    column when nothing waits before it (:data:`CREDIT_LATENCY`, one edge), else it waits in
+    the storage, whose asynchronous read (LUT RAM, or flip-flops where there is none) feeds
+    the head; the head's multiplexer keeps synthesis from turning the read into a block RAM's,
+    whose output is slow (5.6 ns on ECP5). The stream's rules hold: the head holds its valid
+    bit and payload until taken.
 
     Parameters
     ----------
@@ -124,13 +126,20 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     consume = Signal(bits, name=f"{name}_consume")
     head = Signal(width, name=f"{name}_head", reset_less=True)
     head_valid = Signal(name=f"{name}_head_valid")
-    m.d.comb += [write.addr.eq(produce[:-1]), write.data.eq(payload), write.en.eq(valid),
-                 read.addr.eq(consume[:-1])]
-    with m.If(valid):
+    stored = produce != consume
+    head_free = ~head_valid | out_ready
+    # A sample goes straight into a free head when nothing is stored before it, else into the
+    # storage, and the head takes the oldest stored one: in order either way.
+    bypass = valid & ~stored & head_free
+    take = stored & head_free
+    m.d.comb += [write.addr.eq(produce[:-1]), write.data.eq(payload),
+                 write.en.eq(valid & ~bypass), read.addr.eq(consume[:-1])]
+    with m.If(valid & ~bypass):
         m.d.sync += produce.eq(produce + 1)
-    take = (produce != consume) & (~head_valid | out_ready)
     with m.If(take):
         m.d.sync += [head.eq(read.data), head_valid.eq(1), consume.eq(consume + 1)]
+    with m.Elif(bypass):
+        m.d.sync += [head.eq(payload), head_valid.eq(1)]
     with m.Elif(out_ready):
         m.d.sync += head_valid.eq(0)
     delivered = head_valid & out_ready

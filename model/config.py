@@ -191,9 +191,10 @@ class Pipeline:
         at the output, and the input's ``ready`` is high while fewer samples are in flight
         and in the FIFO than it holds (credits), so none is ever lost. The stall then reaches
         no register of the datapath: the choice for a deep pipeline, whose clock enable would
-        fan out to every flip-flop. The latency is two clocks more (the FIFO's write and its
-        output register); the throughput stays one sample per clock; the FIFO costs a power of
-        two above the latency of output words (in LUT RAM) and two counters. Exclusive with
+        fan out to every flip-flop. The latency is one clock more (the FIFO's output
+        register); the throughput stays one sample per clock; the FIFO costs a power of two
+        above the latency of output words (in LUT RAM, or flip-flops on iCE40) and three
+        counters. Exclusive with
         ``registered_stall``.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``

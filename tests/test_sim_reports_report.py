@@ -10,7 +10,8 @@ from fxshade.model import DatapathConfig
 from fxshade.model.energy import LOBES, reflectance
 from fxshade.model.metrics import approximation_error, quantization_error
 from fxshade.sim.cli import main
-from fxshade.sim.reports.report import ReportPlan, build_report
+from fxshade.sim.reports.report import ReportPlan, build_report, output_files
+from fxshade.sim.reports.scenes import SCENE_FIGURES
 from fxshade.sim.reports.sweep import (SWEEP_EXPONENTS, SweepPoint, sweep_point)
 
 
@@ -24,12 +25,18 @@ def quick_report(tmp_path_factory):
 def test_quick_report_files(quick_report):
     out, tables = quick_report
     for name in ("report.html", "tables.json", "config.json", "sweep.csv", "energy.csv",
-                 "approximation.csv", "lobes.csv", "opcounts.csv", "renders.csv"):
+                 "approximation.csv", "lobes.csv", "opcounts.csv", "renders.csv",
+                 "scenes.csv"):
         assert (out / name).stat().st_size > 0
     assert DatapathConfig.load(out / "config.json") == DatapathConfig()
     pngs = sorted(os.listdir(out / "plots"))
+    scenes = [f"scenes_{scene}_{figure}" for scene in ("sphere", "torus", "terrain")
+              for figure in SCENE_FIGURES]
     assert pngs == sorted(["sweep.png", "lobes.png", "energy.png", "opcounts.png",
-                           "render_n8.png", "render_n64.png", "render_n512.png"])
+                           "render_n8.png", "render_n64.png", "render_n512.png", *scenes])
+    assert sorted(os.path.basename(path) for path in output_files(str(out), ReportPlan(
+        quick=True)) if "/plots/" in path.replace(os.sep, "/")) == pngs
+    assert {row["scene"] for row in tables["scenes"]} == {"sphere", "torus", "terrain"}
     page = (out / "report.html").read_text(encoding="utf-8")
     # Self-contained: every image is embedded, nothing is fetched; no absolute paths.
     sources = re.findall(r'src="([^"]*)"', page)

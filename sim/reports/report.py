@@ -99,6 +99,10 @@ class ReportPlan:
     def image_size(self):
         return 96 if self.quick else 192
 
+    def scene_size(self):
+        """Pixels per side of the rendered scenes."""
+        return 256 if self.quick else 512
+
 
 def _approximation_rows(config, n_values, cos_codes):
     rows = []
@@ -436,16 +440,23 @@ def _render_section(page, tables, plan, config):
           for n in RENDER_EXPONENTS)])
 
 
+def _scenes_section(page, tables, plan, config):
+    # The lighting unit's default configuration: the page's lobe configuration is a lobe's.
+    from fxshade.sim.reports.scenes import scenes_section
+    fragment, tables["scenes"] = scenes_section(page.plots, size=plan.scene_size())
+    return fragment
+
+
 #: The sections of the page, in order. Each is called as ``section(page, tables, plan,
 #: config)`` with the :class:`ReportPage`, the tables of :func:`compute_tables`, the
 #: :class:`ReportPlan` and the configuration, and returns its HTML; a section that computes a
 #: table of its own adds it to ``tables`` (it is then written to ``tables.json``, and as CSV
 #: if its name is in :data:`CSV_TABLES`). One more section is one more entry here.
 SECTIONS = (_config_section, _error_section, _energy_section, _sweep_section,
-            _opcount_section, _render_section)
+            _opcount_section, _render_section, _scenes_section)
 
 #: The tables also written as ``NAME.csv``.
-CSV_TABLES = ("sweep", "energy", "approximation", "lobes", "opcounts", "renders")
+CSV_TABLES = ("sweep", "energy", "approximation", "lobes", "opcounts", "renders", "scenes")
 
 #: The plots of the page (``sweep_grid.png`` only with ``plan.grid``).
 PLOTS = ("sweep.png", "lobes.png", "energy.png", "opcounts.png",
@@ -460,7 +471,10 @@ def _html(body):
 
 def output_files(out_dir, plan=ReportPlan()):
     """The paths of every file :func:`build_report` writes into ``out_dir``."""
-    plots = list(PLOTS) + (["sweep_grid.png"] if plan.grid else [])
+    from fxshade.sim.render.gbuffer import BUILTIN_SCENES
+    from fxshade.sim.reports.scenes import SCENE_FIGURES
+    plots = list(PLOTS) + (["sweep_grid.png"] if plan.grid else []) + \
+        [f"scenes_{scene}_{figure}" for scene in BUILTIN_SCENES for figure in SCENE_FIGURES]
     names = ["report.html", "tables.json", "config.json",
              *(f"{name}.csv" for name in CSV_TABLES)]
     return ([os.path.join(out_dir, name) for name in names]
@@ -473,7 +487,8 @@ def build_report(out_dir, *, plan=ReportPlan(), config=None, progress=True, jobs
 
     Writes ``report.html`` (self-contained), ``tables.json`` (every table),
     ``config.json`` (the configuration, as ``--config`` reads it), CSVs ``sweep.csv``,
-    ``energy.csv``, ``approximation.csv``, ``lobes.csv``, ``opcounts.csv``, ``renders.csv``
+    ``energy.csv``, ``approximation.csv``, ``lobes.csv``, ``opcounts.csv``, ``renders.csv``,
+    ``scenes.csv`` (the rendered scenes of :mod:`fxshade.sim.reports.scenes`)
     and ``plots/*.png``.
 
     Returns
