@@ -14,11 +14,11 @@ import signal
 import sys
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from fxshade.model.datapath import default_threads
 
-__all__ = ["default_jobs", "map_points"]
+__all__ = ["default_jobs", "map_points", "process_pool", "stop_pool", "map_completed"]
 
 #: Seconds between two checks of a worker's watchdog that its parent is alive.
 PARENT_POLL_SECONDS = 0.5
@@ -75,6 +75,21 @@ def _init_worker(parent_pid):
                      name="fxshade-parent-watchdog", daemon=True).start()
 
 
+def process_pool(jobs):
+    """A ``ProcessPoolExecutor`` of ``jobs`` workers whose lifetime is this module's: each
+    runs single-threaded, ignores SIGINT and dies with this process (see the module's
+    documentation). Stop it with :func:`stop_pool` on an error, ``shutdown()`` otherwise."""
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be an int >= 1, not {jobs!r}")
+    return ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker,
+                               initargs=(os.getpid(),))
+
+
+def stop_pool(pool):
+    """Stop every worker of the :func:`process_pool` ``pool`` now, running tasks included."""
+    _terminate(pool)
+
+
 def _terminate(pool):
     """Stop every worker of ``pool`` now, running tasks included."""
     terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
@@ -125,8 +140,7 @@ def map_points(function, points, jobs=None, on_result=None):
         return results
     if jobs <= 1:
         return collect(function(point) for point in points)
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker,
-                               initargs=(os.getpid(),))
+    pool = process_pool(jobs)
     try:
         collected = collect(pool.map(function, points))
     except BaseException:
@@ -134,3 +148,45 @@ def map_points(function, points, jobs=None, on_result=None):
         raise
     pool.shutdown(wait=True)
     return collected
+
+
+def map_completed(function, points, executor, on_result=None):
+    """``[function(point) for point in points]`` on any ``concurrent.futures.Executor``
+    (a :func:`process_pool`, a Dask cluster's), each result handed over as soon as it is done.
+
+    Parameters
+    ----------
+    function : callable
+        A module-level function (it is pickled to the workers).
+    points : iterable
+    executor : concurrent.futures.Executor
+        Owned by the caller, who shuts it down (or stops it, :func:`stop_pool`, on an error).
+    on_result : callable, optional
+        Called as ``on_result(index, point, result)`` in the order the points finish (to
+        keep each result at once, or move a progress bar).
+
+    Returns
+    -------
+    list
+        The results in the order of ``points``, whatever order they finished in.
+
+    If ``function`` or ``on_result`` raises, or the caller is interrupted (Ctrl-C), the points
+    not yet started are cancelled and the exception propagates.
+    """
+    points = list(points)
+    futures = {executor.submit(function, point): index for index, point in enumerate(points)}
+    results = [None] * len(points)
+    pending = set(futures)
+    try:
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in sorted(done, key=futures.get):
+                index = futures[future]
+                results[index] = future.result()
+                if on_result is not None:
+                    on_result(index, points[index], results[index])
+    except BaseException:
+        for future in pending:
+            future.cancel()
+        raise
+    return results

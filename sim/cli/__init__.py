@@ -39,6 +39,7 @@ COMMANDS = {
     "energy": "fxshade.sim.cli.energy",
     "report": "fxshade.sim.cli.report",
     "design": "fxshade.sim.cli.design",
+    "explore": "fxshade.sim.cli.explore",
 }
 
 
