@@ -249,9 +249,13 @@ def evaluate_point(task):
     dict
         ``{column: value}`` of every metric, in the metrics' order.
     """
+    from threadpoolctl import threadpool_limits
     space, point, metrics = task
     config = space.config(point)
     result = {}
-    for metric in metrics:
-        result.update(metric.measure(config))
+    # One BLAS thread: a multithreaded dot product sums in another order, and a point's
+    # figures must not depend on where it ran (a Dask worker runs BLAS on one thread).
+    with threadpool_limits(limits=1):
+        for metric in metrics:
+            result.update(metric.measure(config))
     return result

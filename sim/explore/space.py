@@ -16,7 +16,7 @@ import numpy as np
 from fxshade.model.error import check_measurable
 from fxshade.model.lighting import NORMALIZATIONS
 
-__all__ = ["Axis", "Space", "Sample", "DESIGNS", "space_for", "parse_values",
+__all__ = ["Axis", "Space", "Sample", "DESIGNS", "GRID_MAX", "space_for", "parse_values",
            "LIGHT_AXES", "LOBE_AXES"]
 
 
@@ -51,6 +51,10 @@ class Axis:
         if self.kind == "steps":
             return "+".join(str(v) for v in value) if value else "none"
         return str(value)
+
+
+#: The most combinations a grid walks (each costs a configuration check, ~0.1 to 1 ms).
+GRID_MAX = 1 << 14
 
 
 def _ints(low, high, step=1):
@@ -105,35 +109,37 @@ def parse_values(axis, text):
     text = text.strip()
     if not text:
         raise ValueError(f"{flag}: give at least one value")
-    try:
-        if axis.kind == "int":
-            if ":" in text:
-                parts = [int(p) for p in text.split(":")]
-                if len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] < 1) \
-                        or parts[1] < parts[0]:
-                    raise ValueError
-                values = tuple(range(parts[0], parts[1] + 1, parts[2] if len(parts) == 3
-                                     else 1))
-            else:
-                values = tuple(int(p) for p in text.split(","))
-        elif axis.kind == "steps":
-            values = tuple(() if p.strip() == "none" else tuple(int(v) for v in p.split("+"))
-                           for p in text.split(","))
-        else:
-            values = tuple(p.strip() for p in text.split(","))
-            bad = [v for v in values if v not in axis.choices]
-            if bad:
-                raise ValueError(f"{flag}: {bad[0]!r} is not one of {', '.join(axis.choices)}")
-    except ValueError as error:
-        if str(error):
-            raise
-        forms = {"int": "LO:HI, LO:HI:STEP (inclusive, HI >= LO, STEP >= 1) or V1,V2,...",
-                 "steps": "widths joined by + per count of steps, comma-separated "
-                          "(e.g. 22,16+22; none for no step)"}[axis.kind]
-        raise ValueError(f"{flag}: {text!r} is not of the form {forms}") from None
+    if axis.kind == "choice":
+        values = tuple(p.strip() for p in text.split(","))
+        bad = [v for v in values if v not in axis.choices]
+        if bad:
+            raise ValueError(f"{flag}: {bad[0]!r} is not one of {', '.join(axis.choices)}")
+    else:
+        values = _numbers(axis, text)
+        if values is None:
+            forms = {"int": "LO:HI, LO:HI:STEP (inclusive, HI >= LO, STEP >= 1) or V1,V2,...",
+                     "steps": "widths joined by + per count of steps, comma-separated "
+                              "(e.g. 22,16+22; none for no step)"}[axis.kind]
+            raise ValueError(f"{flag}: {text!r} is not of the form {forms}")
     if len(set(values)) != len(values):
         raise ValueError(f"{flag}: {text!r} repeats a value")
     return values
+
+
+def _numbers(axis, text):
+    """The values of an int or steps axis, or None if ``text`` is not of their form."""
+    try:
+        if axis.kind == "steps":
+            return tuple(() if p.strip() == "none" else tuple(int(v) for v in p.split("+"))
+                         for p in text.split(","))
+        if ":" not in text:
+            return tuple(int(p) for p in text.split(","))
+        parts = [int(p) for p in text.split(":")]
+    except ValueError:
+        return None
+    if len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] < 1) or parts[1] < parts[0]:
+        return None
+    return tuple(range(parts[0], parts[1] + 1, parts[2] if len(parts) == 3 else 1))
 
 
 @dataclass
@@ -241,7 +247,16 @@ class Space:
         return point
 
     def grid(self):
-        """Every combination, the last axis varying fastest, as a :class:`Sample`."""
+        """Every combination, the last axis varying fastest, as a :class:`Sample`.
+
+        Raises
+        ------
+        ValueError
+            If the grid has more than :data:`GRID_MAX` combinations.
+        """
+        if self.size > GRID_MAX:
+            raise ValueError(f"--grid: the space has {self.size:,} combinations, more than "
+                             f"{GRID_MAX:,}; narrow the axes (--axis) or draw --points")
         sample = Sample([])
         for values in itertools.product(*(axis.values for axis in self.axes)):
             point = self._check(values, sample)
@@ -252,9 +267,11 @@ class Space:
     def random(self, count, seed=0):
         """``count`` distinct valid combinations drawn with ``seed``, as a :class:`Sample`.
 
-        Combinations are drawn uniformly without replacement (each axis's value uniform and
-        independent); refused ones are counted and skipped. Fewer than ``count`` points come
-        back only when the whole grid holds fewer valid ones.
+        Combinations are drawn uniformly without replacement; refused ones are counted and
+        skipped. A grid of at most :data:`GRID_MAX` combinations is walked in a random order
+        to its end if need be, so fewer than ``count`` points come back only when it holds
+        fewer valid ones; a larger space is drawn from (each axis's value uniform and
+        independent) at most ``1000 + 100 count`` times.
 
         Raises
         ------
@@ -266,10 +283,17 @@ class Space:
                 raise ValueError(f"{name} must be an int >= {low}, not {value!r}")
         rng = np.random.default_rng(seed)
         sizes = [len(axis.values) for axis in self.axes]
+        if self.size <= GRID_MAX:
+            order = (np.unravel_index(int(flat), sizes) for flat in rng.permutation(self.size))
+        else:
+            order = (tuple(int(rng.integers(size)) for size in sizes)
+                     for _ in range(1000 + 100 * count))
         sample = Sample([])
         seen = set()
-        while len(sample.points) < count and len(seen) < self.size:
-            index = tuple(int(rng.integers(size)) for size in sizes)
+        for index in order:
+            if len(sample.points) == count:
+                break
+            index = tuple(int(i) for i in index)
             if index in seen:
                 continue
             seen.add(index)

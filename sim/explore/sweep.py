@@ -130,9 +130,9 @@ def explore(space, *, points=200, seed=0, fragments=FRAGMENTS, fragment_seed=0,
         store = PointCache(None if cache is True else cache)
     sample = space.grid() if points is None else space.random(points, seed)
     if not sample.points:
-        raise ValueError(f"no valid point in the space ({sample.invalid} combination(s) "
-                         f"refused, first reason: "
-                         f"{next(iter(sorted(sample.reasons)), 'none')})")
+        raise ValueError(f"no valid point in the space: the {sample.tried} combination(s) "
+                         f"tried were all refused (first reason: "
+                         f"{next(iter(sorted(sample.reasons)), 'none')}); widen the axes")
     run = run_points(space, sample.points, metrics, jobs=jobs, scheduler=scheduler,
                      cache=store, progress=progress)
     rows = table(space, sample.points, run.results, target)
