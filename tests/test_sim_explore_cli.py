@@ -7,9 +7,9 @@ import pytest
 from fxshade.sim.cli import main
 from fxshade.sim.explore.frontier import cost_key, pareto_front
 
-# A tiny sweep: 5 points of the lighting unit, 256 random fragments each.
-TINY = ["explore", "--points", "5", "--seed", "2", "--fragments", "256", "--jobs", "1",
-        "--no-progress"]
+# A tiny sweep: 5 points of the lighting unit, 256 random fragments and two small scenes each.
+TINY = ["explore", "--points", "5", "--seed", "2", "--fragments", "256", "--scenes",
+        "sphere,torus", "--scene-size", "32", "--jobs", "1", "--no-progress"]
 
 
 def _run(tmp_path, *extra, output="out"):
@@ -26,7 +26,7 @@ def test_outputs(tmp_path, capsys):
     assert len(rows) == 5 and document["sample"]["points"] == 5
     assert document["walk"] == {"grid": False, "points": 5, "seed": 2}
     assert document["metrics"]["error"] == {"kind": "LightingError", "fragments": 256,
-                                            "seed": 0}
+                                            "seed": 0, "stress": True}
     with open(out / "points.csv", newline="") as file:
         table = list(csv.DictReader(file))
     assert [line["summary"] for line in table] == [row["summary"] for row in rows]
@@ -82,7 +82,7 @@ def test_list_axes(capsys):
     (["--axis", "cos_frac=12", "--axis", "cos_frac=14"], "given twice"),
     (["--jobs", "0"], "--jobs must be an int >= 1"),
     (["--points", "0"], "--points must be an int >= 1"),
-    (["--max-lsb", "-1"], "--max-lsb must be a number >= 0"),
+    (["--max-lsb", "-1"], "--max-lsb must be a finite number >= 0"),
     (["--scheduler", "localhost"], "--scheduler must be an address"),
     (["--no-cache", "--cache-dir", "x"], "contradict"),
     (["--axis", "normal_frac=6", "--axis", "dot_frac=24", "--axis", "table_bits=8",
@@ -117,3 +117,48 @@ def test_scheduler_without_dask_exits_1(tmp_path, capsys, monkeypatch):
     assert _run(tmp_path, "--no-cache", "--scheduler", "tcp://127.0.0.1:1") == 1
     error = capsys.readouterr().err
     assert "--scheduler needs dask.distributed" in error and "fxshade[cluster]" in error
+
+
+def test_flip_column_frontier_and_budget(tmp_path, capsys):
+    assert _run(tmp_path, "--max-flip", "0.02", "--max-lsb", "8") == 0
+    document = json.loads((tmp_path / "out" / "points.json").read_text())
+    assert document["metrics"]["flip"]["scenes"] == ["sphere", "torus"]
+    assert document["metrics"]["flip"]["size"] == 32
+    rows = document["points"]
+    results = [row["results"] for row in rows]
+    for result in results:
+        assert result["flip_mean"] == pytest.approx(
+            (result["flip_sphere"] + result["flip_torus"]) / 2, rel=1e-12)
+    front = pareto_front([r["fabric_bits_ecp5"] for r in results],
+                         [r["flip_mean"] for r in results])
+    assert [row["pareto"]["flip_mean_vs_fabric_bits"] for row in rows] == front
+    within = [i for i, r in enumerate(results) if r["flip_mean"] <= 0.02 and r["max_lsb"] <= 8]
+    best = min(within, key=lambda i: (cost_key(results[i], "ecp5"), results[i]["max_lsb"], i))
+    assert document["budget"]["choice"]["index"] == best
+    assert document["budget"]["bounds"] == {"flip_mean": 0.02, "max_lsb": 8.0}
+    printed = capsys.readouterr().out
+    assert "cheapest within max_lsb <= 8, flip_mean <= 0.02: " + rows[best]["summary"] in printed
+    with open(tmp_path / "out" / "points.csv", newline="") as file:
+        table = list(csv.DictReader(file))
+    assert [float(line["flip_mean"]) for line in table] == [r["flip_mean"] for r in results]
+
+
+def test_the_cache_keys_include_the_scenes(tmp_path, capsys):
+    assert _run(tmp_path) == 0
+    capsys.readouterr()
+    assert _run(tmp_path, "--scene-size", "40") == 0
+    assert "5 measured, 0 from the cache" in capsys.readouterr().out
+    assert _run(tmp_path, "--scene-size", "40") == 0
+    assert "0 measured, 5 from the cache" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--design", "lobe", "--max-flip", "0.1"], "--max-flip needs the FLIP metric"),
+    (["--no-flip", "--max-flip", "0.1"], "--max-flip needs the FLIP metric"),
+    (["--scenes", "sphere,teapot"], "--scenes must name some of"),
+    (["--scene-size", "4"], "--scene-size must be an int in [8, 4096]"),
+    (["--max-flip", "nan"], "--max-flip must be a finite number >= 0"),
+])
+def test_bad_flip_input_exits_2(tmp_path, capsys, extra, message):
+    assert main([*TINY, "--no-cache", "-o", str(tmp_path / "out"), *extra]) == 2
+    assert message in capsys.readouterr().err

@@ -45,6 +45,7 @@ def test_lobe_points_on_the_cluster_equal_the_local_pool(scheduler):
 
 def test_the_command_on_the_cluster_writes_the_local_files(scheduler, tmp_path, capsys):
     common = ["explore", "--points", "4", "--seed", "1", "--fragments", "512", "--no-cache",
+              "--scene-size", "48",
               "--no-progress", "--max-lsb", "4"]
     assert main([*common, "--jobs", "2", "-o", str(tmp_path / "local")]) == 0
     assert main([*common, "--scheduler", scheduler, "-o", str(tmp_path / "dask")]) == 0

@@ -1,10 +1,11 @@
 """``fxshade explore``: the cost-quality frontier of a design's widths and options.
 
 Sweeps a grid or a seeded random sample of configurations of the lighting unit or the lobe,
-measures each point's error, modelled cost (and, with ``--synth``, its synthesis), writes
-``points.csv``, ``points.json`` and ``frontier.png`` into ``--output`` and names the cheapest
-configuration within ``--max-lsb``. Points run on a local process pool or a Dask cluster
-(``--scheduler``) and are cached, so that a sweep resumes where it stopped.
+measures each point's error, modelled cost, FLIP on rendered scenes (the lighting unit) and,
+with ``--synth``, its synthesis; writes ``points.csv``, ``points.json`` and ``frontier.png``
+into ``--output`` and names the cheapest configuration within ``--max-lsb``/``--max-flip``.
+Points run on a local process pool or a Dask cluster (``--scheduler``) and are cached, so
+that a sweep resumes where it stopped.
 """
 
 import sys
@@ -16,7 +17,7 @@ HELP = ("sweep a design's widths and options, measure error and cost per point, 
 
 
 def add_arguments(parser):
-    from fxshade.sim.explore.metrics import FRAGMENTS
+    from fxshade.sim.explore.metrics import FLIP_SCENES, FLIP_SIZE, FRAGMENTS
     from fxshade.sim.explore.space import DESIGNS
     parser.add_argument("--design", choices=tuple(DESIGNS), default="light",
                         help="the fragment-lighting unit (default) or the lobe")
@@ -36,9 +37,20 @@ def add_arguments(parser):
     parser.add_argument("--fragments", type=int, default=FRAGMENTS, metavar="N",
                         help=f"light: random fragments of the error, besides the corner "
                              f"fragments (default {FRAGMENTS})")
+    parser.add_argument("--no-stress", action="store_true",
+                        help="light: all the error's fragments uniformly random, none drawn "
+                             "near the highlight's saturation (where the error peaks)")
     parser.add_argument("--fragment-seed", type=int, default=0, metavar="S",
                         help="seed of the error's random fragments (light) or samples (a "
                              "lobe too large to enumerate) (default 0)")
+    parser.add_argument("--no-flip", action="store_true",
+                        help="light: do not render the scenes for FLIP (the slowest metric)")
+    parser.add_argument("--scenes", default=",".join(FLIP_SCENES), metavar="A,B",
+                        help=f"light: the scenes of FLIP, some of {', '.join(FLIP_SCENES)} "
+                             f"(default all)")
+    parser.add_argument("--scene-size", type=int, default=FLIP_SIZE, metavar="PX",
+                        help=f"light: the scenes' width and height in pixels (default "
+                             f"{FLIP_SIZE})")
     parser.add_argument("--target", choices=tuple(TARGETS), default="ecp5",
                         help="the family whose modelled cost the frontier, the plot and the "
                              "budget use (the CSV has every family's; default ecp5)")
@@ -47,6 +59,9 @@ def add_arguments(parser):
                              "xilinx): DSPs, LUTs, FFs, Fmax (minutes per point)")
     parser.add_argument("--max-lsb", type=float, metavar="X",
                         help="name the cheapest point whose largest error is at most X LSB")
+    parser.add_argument("--max-flip", type=float, metavar="X",
+                        help="light: name the cheapest point whose mean FLIP is at most X "
+                             "(with --max-lsb: both)")
     parser.add_argument("--jobs", type=int, metavar="N",
                         help="local worker processes (default: the machine's cores)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
@@ -86,8 +101,11 @@ def _check_args(args):
     if args.scheduler is not None and "://" not in args.scheduler:
         raise ValueError(f"--scheduler must be an address such as tcp://HOST:PORT, not "
                          f"{args.scheduler!r}")
-    if args.max_lsb is not None and not args.max_lsb >= 0:
-        raise ValueError(f"--max-lsb must be a number >= 0, not {args.max_lsb}")
+    for flag in ("max_lsb", "max_flip"):
+        value = getattr(args, flag)
+        if value is not None and not 0 <= value < float("inf"):
+            raise ValueError(f"--{flag.replace('_', '-')} must be a finite number >= 0, not "
+                             f"{value}")
     if args.no_cache and args.cache_dir:
         raise ValueError("--no-cache and --cache-dir contradict each other")
 
@@ -103,14 +121,21 @@ def run(args):
         return 0
     report = explore(space, points=None if args.grid else args.points, seed=args.seed,
                      fragments=args.fragments, fragment_seed=args.fragment_seed,
-                     target=args.target, synth=args.synth, max_lsb=args.max_lsb,
+                     stress=not args.no_stress,
+                     flip=None if not args.no_flip else False,
+                     scenes=tuple(s.strip() for s in args.scenes.split(",")),
+                     scene_size=args.scene_size, target=args.target, synth=args.synth,
+                     max_lsb=args.max_lsb, max_flip=args.max_flip,
                      jobs=args.jobs, scheduler=args.scheduler,
                      cache=None if args.no_cache else (args.cache_dir or True),
                      output=args.output, progress=not args.no_progress)
     for line in report.lines():
         print(line)
-    if args.max_lsb is not None and report.choice is None:
-        print(f"fxshade explore: error: no point of the sweep is within --max-lsb "
-              f"{args.max_lsb:g}", file=sys.stderr)
+    if (args.max_lsb is not None or args.max_flip is not None) and report.choice is None:
+        bounds = " and ".join(f"{flag} {value:g}" for flag, value in
+                              (("--max-lsb", args.max_lsb), ("--max-flip", args.max_flip))
+                              if value is not None)
+        print(f"fxshade explore: error: no point of the sweep is within {bounds}",
+              file=sys.stderr)
         return 1
     return 0

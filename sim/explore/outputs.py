@@ -124,9 +124,10 @@ def plot_frontier(path, rows, target, choice=None, title=""):
             if quality == "max_lsb" and usable and \
                     min(row["results"][quality] for row in usable) > 0:
                 ax.set_yscale("log")
-                from matplotlib.ticker import FormatStrFormatter
+                from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+                ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
                 ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
-                ax.yaxis.set_minor_formatter(FormatStrFormatter("%g"))
+                ax.yaxis.set_minor_formatter(NullFormatter())
             ax.set_xlabel(COSTS[cost].format(target=target))
             ax.set_ylabel(QUALITIES[quality])
             ax.grid(True, linewidth=0.3, alpha=0.5)

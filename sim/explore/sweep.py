@@ -11,7 +11,7 @@ from fxshade.sim.files import check_output_folder
 
 from .cache import PointCache
 from .frontier import cheapest_within
-from .metrics import FRAGMENTS, default_metrics, metric_settings
+from .metrics import FLIP_SCENES, FLIP_SIZE, FRAGMENTS, default_metrics, metric_settings
 from .outputs import choice_summary, output_paths, plot_frontier, table, write_csv, write_json
 from .runner import run_points
 
@@ -57,6 +57,10 @@ class ExploreReport:
         lines.append(f"Pareto frontier of max LSB against {target} DSPs: {len(front)} point(s)")
         for row in sorted(front, key=lambda row: row["results"][f"dsps_{target}"]):
             lines.append("  " + _describe(row, target))
+        if any(row["results"].get("flip_mean") is not None for row in self.rows):
+            count = sum(bool(row["pareto"].get("flip_mean_vs_dsps")) for row in self.rows)
+            lines.append(f"Pareto frontier of mean FLIP against {target} DSPs: {count} "
+                         f"point(s) (see points.csv)")
         budget = doc["budget"]
         if budget is not None:
             bounds = ", ".join(f"{name} <= {value:g}" for name, value in
@@ -78,8 +82,9 @@ def _describe(row, target):
     return text
 
 
-def explore(space, *, points=200, seed=0, fragments=FRAGMENTS, fragment_seed=0,
-            target="ecp5", synth=None, max_lsb=None, jobs=None, scheduler=None, cache=True,
+def explore(space, *, points=200, seed=0, fragments=FRAGMENTS, fragment_seed=0, stress=True,
+            flip=None, scenes=FLIP_SCENES, scene_size=FLIP_SIZE, target="ecp5", synth=None,
+            max_lsb=None, max_flip=None, jobs=None, scheduler=None, cache=True,
             output="fxshade-explore", progress=True, metrics=None):
     """Sweep ``space``, write ``points.csv``, ``points.json`` and ``frontier.png`` into
     ``output``, and pick the cheapest point within ``max_lsb``.
@@ -90,15 +95,20 @@ def explore(space, *, points=200, seed=0, fragments=FRAGMENTS, fragment_seed=0,
     points : int or None
         Draw this many distinct valid points with ``seed``; None walks the whole grid.
     seed : int
-    fragments, fragment_seed : int
+    fragments, fragment_seed, stress
         The error's fragment set (see :class:`~fxshade.sim.explore.metrics.LightingError`);
         ``fragment_seed`` seeds the lobe's samples when it cannot be enumerated.
+    flip : bool, optional
+        Whether to measure FLIP on the rendered ``scenes`` at ``scene_size`` pixels
+        (:class:`~fxshade.sim.explore.metrics.Flip`); default: for the lighting unit.
+    scenes, scene_size
     target : str
         The family whose modelled cost the frontier and the budget use.
     synth : str, optional
         A family to synthesize every point for.
-    max_lsb : float, optional
-        The budget: the cheapest point whose ``max_lsb`` is at most this.
+    max_lsb, max_flip : float, optional
+        The budget: the cheapest point whose ``max_lsb`` and ``flip_mean`` are at most these
+        (each where given).
     jobs, scheduler
         As :func:`~fxshade.sim.explore.runner.run_points`.
     cache : bool or path-like
@@ -121,9 +131,12 @@ def explore(space, *, points=200, seed=0, fragments=FRAGMENTS, fragment_seed=0,
     """
     if output is not None:
         check_output_folder(output, "--output")
+    if flip is None:
+        flip = space.design == "light"
     if metrics is None:
         metrics = default_metrics(space.design, fragments=fragments,
-                                  fragment_seed=fragment_seed, synth=synth)
+                                  fragment_seed=fragment_seed, stress=stress, flip=flip,
+                                  scenes=scenes, scene_size=scene_size, synth=synth)
     metrics = tuple(metrics)
     store = None
     if cache is not False and cache is not None:
@@ -133,13 +146,20 @@ def explore(space, *, points=200, seed=0, fragments=FRAGMENTS, fragment_seed=0,
         raise ValueError(f"no valid point in the space: the {sample.tried} combination(s) "
                          f"tried were all refused (first reason: "
                          f"{next(iter(sorted(sample.reasons)), 'none')}); widen the axes")
+    budgeted = max_lsb is not None or max_flip is not None
+    if max_flip is not None and not any(metric.name == "flip" for metric in metrics):
+        raise ValueError("--max-flip needs the FLIP metric, which this sweep does not measure")
+    if budgeted:  # the bounds are checked before the work
+        cheapest_within([], target, max_lsb=max_lsb, max_flip=max_flip)
     run = run_points(space, sample.points, metrics, jobs=jobs, scheduler=scheduler,
                      cache=store, progress=progress)
     rows = table(space, sample.points, run.results, target)
-    choice = None if max_lsb is None else \
-        cheapest_within(run.results, target, max_lsb=max_lsb)
-    budget = None if max_lsb is None else {
-        "bounds": {"max_lsb": max_lsb}, "target": target,
+    choice = cheapest_within(run.results, target, max_lsb=max_lsb, max_flip=max_flip) \
+        if budgeted else None
+    bounds = {name: value for name, value in (("max_lsb", max_lsb), ("flip_mean", max_flip))
+              if value is not None}
+    budget = None if not budgeted else {
+        "bounds": bounds, "target": target,
         "order": "DSP blocks, then fabric bits, then multiplier bits, then max_lsb",
         "choice": choice_summary(rows, choice, target)}
     document = {"design": space.design, "space": space.to_dict(),
