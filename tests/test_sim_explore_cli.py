@@ -47,12 +47,15 @@ def test_outputs(tmp_path, capsys):
     assert (out / "frontier.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_outputs_are_deterministic_and_hold_no_absolute_path(tmp_path):
+def test_outputs_are_deterministic_and_hold_no_absolute_path(tmp_path, capsys):
     assert _run(tmp_path, output="a") == 0
     assert _run(tmp_path, "--no-cache", output="b") == 0  # measured again, not read back
+    assert _run(tmp_path, output="c") == 0  # read back from the cache
+    assert "0 measured, 5 from the cache" in capsys.readouterr().out
     for name in ("points.csv", "points.json", "frontier.png"):
         first = (tmp_path / "a" / name).read_bytes()
         assert first == (tmp_path / "b" / name).read_bytes(), name
+        assert first == (tmp_path / "c" / name).read_bytes(), name
         assert str(tmp_path).encode() not in first
 
 

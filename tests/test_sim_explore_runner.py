@@ -53,6 +53,8 @@ def test_cache_hit_and_miss(tmp_path):
     again = run_points(SPACE, POINTS, METRICS, jobs=2, cache=cache, progress=False)
     assert (again.evaluated, again.cached) == (0, 6)
     assert again.results == first.results == _direct()
+    columns = [*METRICS[0].columns, *METRICS[1].columns]
+    assert all(list(result) == columns for result in again.results)
     # Other metric settings are other keys: measured again.
     other = (LightingError(fragments=256), Cost(("ecp5",)))
     changed = run_points(SPACE, POINTS[:2], other, jobs=1, cache=cache, progress=False)

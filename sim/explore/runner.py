@@ -89,6 +89,12 @@ def executor_for(jobs=None, scheduler=None):
     pool.shutdown(wait=True)
 
 
+def _in_order(result, columns):
+    if result is None or any(column not in result for column in columns):
+        return None
+    return {column: result[column] for column in columns}
+
+
 def _check_jobs(jobs):
     if jobs is None:
         return default_jobs()
@@ -124,8 +130,11 @@ def run_points(space, points, metrics, *, jobs=None, scheduler=None, cache=None,
     """
     jobs = _check_jobs(jobs)
     settings = metric_settings(metrics)
+    columns = [column for metric in metrics for column in metric.columns]
     keys = [point_key(space.design, point, settings) for point in points]
-    results = [None if cache is None else cache.get(key) for key in keys]
+    # Cached results come back in the metrics' column order, as fresh ones do; an entry
+    # lacking a column is measured again.
+    results = [None if cache is None else _in_order(cache.get(key), columns) for key in keys]
     todo = [index for index, result in enumerate(results) if result is None]
     tasks = [(space, points[index], tuple(metrics)) for index in todo]
     where = f"the Dask cluster at {scheduler}" if scheduler else \
