@@ -130,3 +130,14 @@ def test_a_killed_command_resumes(tmp_path):
     assert f"{12 - kept} measured, {kept} from the cache" in rerun.stdout
     document = json.loads((out / "points.json").read_text())
     assert len(document["points"]) == 12
+
+
+def test_an_entry_lacking_a_column_is_measured_again(tmp_path):
+    cache = PointCache(tmp_path)
+    first = run_points(SPACE, POINTS[:2], METRICS, jobs=1, cache=cache, progress=False)
+    partial = dict(first.results[0])
+    del partial["mean_lsb"]
+    cache.put(first.keys[0], partial)
+    again = run_points(SPACE, POINTS[:2], METRICS, jobs=1, cache=cache, progress=False)
+    assert (again.evaluated, again.cached) == (1, 1)
+    assert again.results == first.results
