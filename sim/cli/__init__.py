@@ -40,6 +40,7 @@ COMMANDS = {
     "report": "fxshade.sim.cli.report",
     "design": "fxshade.sim.cli.design",
     "render": "fxshade.sim.cli.render",
+    "explore": "fxshade.sim.cli.explore",
 }
 
 
