@@ -392,3 +392,11 @@ def test_help_reads_its_facts_from_the_targets(capsys):
     with pytest.raises(SystemExit):
         main(["report", "--help"])
     assert "about 30 s" not in " ".join(capsys.readouterr().out.split())
+
+
+def test_python_m_runs_the_command():
+    import subprocess
+    import sys
+    result = subprocess.run([sys.executable, "-m", "fxshade.sim.cli", "--version"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and result.stdout.startswith("fxshade ")
