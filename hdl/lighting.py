@@ -21,6 +21,7 @@ from amaranth.lib.wiring import In, Out
 
 from fxshade.model.lighting import CHANNELS, LightingConfig, lighting_fields
 from fxshade.model.rsqrt import RsqrtConfig
+from fxshade.model.targets import memory_attributes
 
 from .dsp import build_product, product_latency
 from .fixed import name_unused, narrow, shape_of
@@ -152,7 +153,8 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
     live = pipe.register({**live, "e": e, "m": m_value}, "rsqrt_reduce")
     # The seed table: a ROM whose read register is the next column's.
     rom = memory.Memory(shape=unsigned(config.table_format.word_bits),
-                        depth=2 ** config.table_bits, init=list(config.table))
+                        depth=2 ** config.table_bits, init=list(config.table),
+                        attrs=memory_attributes(pipeline.multiplier, "rom"))
     m.submodules.rsqrt_table = rom
     port = rom.read_port(domain="sync")
     index_shift = config.m_frac + 1 - config.table_bits
@@ -407,6 +409,7 @@ class _StageComponent(wiring.Component):
         pipe = build_stream(m, lambda pipe: datapath(m, pipe),
                             registered_stall=self._pipeline.registered_stall,
                             free_running=self._pipeline.free_running,
+                            memory_attrs=memory_attributes(self._pipeline.multiplier, "ram"),
                             in_valid=self.input.valid, in_ready=self.input.ready,
                             out_valid=self.output.valid, out_ready=self.output.ready,
                             out_payload=self.output.payload)
@@ -503,6 +506,7 @@ class LightingUnit(_StageComponent):
                             registered_stall=pipeline.registered_stall,
                             free_running=pipeline.free_running,
                             accepted=accepted if pipeline.free_running else None,
+                            memory_attrs=memory_attributes(pipeline.multiplier, "ram"),
                             in_valid=busy, in_ready=pipe_ready, out_valid=self.output.valid,
                             out_ready=self.output.ready, out_payload=self.output.payload)
         m.d.comb += issue_enable.eq(pipe.enable)

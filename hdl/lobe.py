@@ -9,6 +9,7 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from fxshade.model.config import DatapathConfig
+from fxshade.model.targets import memory_attributes
 
 from .dsp import build_product, product_latency
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
@@ -147,6 +148,7 @@ class LobeUnit(wiring.Component):
                                  behavioural_dsp=self._behavioural_dsp)
         pipe = build_stream(m, datapath, registered_stall=config.pipeline.registered_stall,
                             free_running=config.pipeline.free_running,
+                            memory_attrs=memory_attributes(config.pipeline.multiplier, "ram"),
                             in_valid=self.input.valid, in_ready=self.input.ready,
                             out_valid=self.output.valid, out_ready=self.output.ready,
                             out_payload=self.output.payload)

@@ -95,7 +95,7 @@ class Pipe:
 
 
 def build_stream(m, datapath, *, registered_stall, in_valid, in_ready, out_valid, out_ready,
-                 out_payload, free_running=False, accepted=None):
+                 out_payload, free_running=False, accepted=None, memory_attrs=None):
     """Build ``datapath`` as a stream pipeline that stalls as a whole, or that never stalls.
 
     Parameters
@@ -119,6 +119,9 @@ def build_stream(m, datapath, *, registered_stall, in_valid, in_ready, out_valid
         per stream sample): the stream's acceptances, which the credits count; ``in_valid``
         is then the pipe's own input valid bit and ``in_ready`` the credit, which the caller
         must hold its acceptances to. By default a stream sample is a pipe sample.
+    memory_attrs : dict, optional
+        With ``free_running``, the attributes of the FIFO's storage
+        (:func:`fxshade.model.targets.memory_attributes`).
 
     Returns
     -------
@@ -139,7 +142,8 @@ def build_stream(m, datapath, *, registered_stall, in_valid, in_ready, out_valid
         pipe.close()
         credit_output(m, valid=pipe.valid, payload=payload,
                       capacity=credit_capacity(pipe.columns), accepted=accepted, room=room,
-                      out_valid=out_valid, out_ready=out_ready, out_payload=out_payload)
+                      out_valid=out_valid, out_ready=out_ready, out_payload=out_payload,
+                      memory_attrs=memory_attrs)
         return pipe
     if registered_stall:
         enable = registered_enable()

@@ -80,7 +80,7 @@ def credit_capacity(latency):
 
 
 def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out_ready,
-                  out_payload, name="credit"):
+                  out_payload, memory_attrs=None, name="credit"):
     """The output of a free-running pipeline: a FIFO that takes every valid sample of its last
     column, and the credits that keep it from overflowing.
 
@@ -96,7 +96,8 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     the storage, whose asynchronous read (LUT RAM, or flip-flops where there is none) feeds
     the head; the head's multiplexer keeps synthesis from turning the read into a block RAM's,
     whose output is slow (5.6 ns on ECP5). The stream's rules hold: the head holds its valid
-    bit and payload until taken.
+    bit and payload until taken. Synthesis may still fold the read address's register into
+    the read and take a block RAM: ``memory_attrs`` says where it must not.
 
     Parameters
     ----------
@@ -112,12 +113,15 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
         Driven: whether the input may take a sample.
     out_valid, out_ready, out_payload : Signal
         The output stream.
+    memory_attrs : dict, optional
+        Attributes of the storage (:func:`fxshade.model.targets.memory_attributes`).
     name : str
         Prefix of the signal names.
     """
     assert capacity >= 2 and capacity & (capacity - 1) == 0, capacity
     width = len(payload)
-    storage = memory.Memory(shape=unsigned(width), depth=capacity, init=[])
+    storage = memory.Memory(shape=unsigned(width), depth=capacity, init=[],
+                            attrs=memory_attrs or {})
     m.submodules[f"{name}_fifo"] = storage
     write = storage.write_port()
     read = storage.read_port(domain="comb")

@@ -11,6 +11,7 @@ import re
 from dataclasses import dataclass
 
 __all__ = ["Target", "TARGETS", "target", "MULTIPLIER_MAPPINGS", "PLAIN_MAPPINGS",
+           "MEMORY_STYLES", "memory_attributes",
            "MULTIPLIER_BUILDS", "LONE_MULTIPLIER_BITS"]
 
 
@@ -159,6 +160,22 @@ MULTIPLIER_MAPPINGS = ("generic", "ecp5", "ice40", "xilinx")
 
 #: The mappings whose Verilog is plain (inferred products): simulatable without vendor models.
 PLAIN_MAPPINGS = ("generic", "ice40", "xilinx")
+
+#: Yosys's ``ram_style`` and ``rom_style`` for the memories the RTL builds, by multiplier
+#: mapping (which names a family; ``generic`` leaves the choice to synthesis). ECP5's block RAM
+#: takes 5.6 to 5.8 ns from the clock to its output without its output register, which Yosys
+#: does not infer: on ECP5 the output FIFO of a free-running pipeline is LUT RAM and the rsqrt's
+#: seed table is LUT logic.
+MEMORY_STYLES = {"ecp5": {"ram": "distributed", "rom": "logic"},
+                 "xilinx": {"ram": "distributed"}}
+
+
+def memory_attributes(mapping, kind):
+    """The attributes of a memory of ``kind`` (``"ram"`` or ``"rom"``) for the multiplier
+    ``mapping``: ``{"ram_style": ...}``, ``{"rom_style": ...}`` or nothing."""
+    style = MEMORY_STYLES.get(mapping, {}).get(kind)
+    return {} if style is None else {f"{kind}_style": style}
+
 
 #: The mappings :class:`fxshade.hdl.dsp.Multiplier` builds: generic, and those that instantiate
 #: primitives (the plain square mappings build their products as generic ones).

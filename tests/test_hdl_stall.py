@@ -151,3 +151,33 @@ def test_free_running_cosimulates_in_verilator():
     unit = Light(LightingConfig(lights=2, light_mode="multiplexed", pipeline=FREE))
     report = cosim_random(unit, 20000, seed=3, backpressure=0.5, gaps=0.1)
     assert report.ok and report.vectors == 20000, report.summary()
+
+
+def _cells(unit, family):
+    import re
+    out = run_yosys(f"read_rtlil design.il\nsynth_{family} -top {unit.name}\n"
+                    "tee -o stat.txt stat\n", {"design.il": rtlil_text(unit)})
+    return {name: int(count) for count, name in
+            re.findall(r"^\s+(\d+)\s+(\S+)$", out["stat.txt"], re.MULTILINE)}
+
+
+@pytest.mark.parametrize("family, mapping, wanted, unwanted", [
+    ("ecp5", "ecp5", "TRELLIS_DPR16X4", "DP16KD"),
+    ("xilinx", "xilinx", "RAM32M", "RAMB18E1"),
+    ("ice40", "ice40", "SB_DFFE", None)])
+def test_the_fifo_is_never_a_slow_block_ram(family, mapping, wanted, unwanted):
+    """On ECP5 and xc7 the storage is LUT RAM (ECP5's block RAM output takes 5.8 ns from the
+    clock); iCE40, which has none, still synthesizes (flip-flops or its block RAM)."""
+    config = LOBES["small"].replace(pipeline=Pipeline(multiplier=mapping, free_running=True))
+    cells = _cells(Lobe(config), family)
+    assert cells.get(wanted, 0) > 0, cells
+    if unwanted:
+        assert unwanted not in cells, cells
+
+
+def test_the_rsqrt_table_is_lut_logic_on_ecp5():
+    from fxshade.hdl.lighting_units import Rsqrt
+    cells = _cells(Rsqrt(LightingConfig().rsqrt, multiplier="ecp5"), "ecp5")
+    assert "DP16KD" not in cells and cells["LUT4"] > 500, cells
+    cells = _cells(Rsqrt(LightingConfig().rsqrt), "ecp5")
+    assert cells.get("DP16KD") == 1, cells

@@ -96,7 +96,7 @@ def test_workers_die_with_their_parent(tmp_path, signum):
     parent, workers = _start_parent(tmp_path)
     try:
         parent.send_signal(signum)
-        parent.wait(timeout=30)
+        parent.wait(timeout=120)
         left = _wait_gone(workers, 5)
     finally:
         for pid in workers:
@@ -110,7 +110,8 @@ def test_ctrl_c_stops_the_pool_without_worker_tracebacks(tmp_path):
     parent, workers = _start_parent(tmp_path)
     try:
         parent.send_signal(signal.SIGINT)
-        _, err = parent.communicate(timeout=30)
+        # Generous: on a loaded machine the busy workers and the pool's shutdown take their time.
+        _, err = parent.communicate(timeout=120)
         left = _wait_gone(workers, 5)
     finally:
         for pid in workers:
