@@ -97,8 +97,13 @@ endmodule
 # Init values are removed: the valid bits start by reset and the data registers do not matter
 # until they are valid, and Verilog initializers on registers that processes write are lint
 # warnings (PROCASSINIT).
-_ATTRIBUTES = "-remove generator -remove top -remove src -remove amaranth.hierarchy " \
-              "-remove amaranth.decoding"
+# Every other attribute is removed too, but for the memories' ram_style and rom_style, which
+# tell synthesis where a memory goes (fxshade.model.targets.MEMORY_STYLES).
+_ATTRIBUTES = " ".join(f"-remove {name}" for name in (
+    "generator", "top", "src", "amaranth.hierarchy", "amaranth.decoding", "hdlname", "keep",
+    "unused_bits", "nomem2reg", "mem2reg", "keep_hierarchy", "module_not_derived",
+    "cells_not_processed", "dynports", "full_case", "parallel_case", "always_comb",
+    "always_ff", "always_latch", "reg"))
 _YOSYS_SCRIPT = f"""\
 read_rtlil design.il
 read_verilog -lib +/ecp5/cells_bb.v
@@ -117,7 +122,7 @@ opt_clean -purge
 attrmap -remove init
 attrmap {_ATTRIBUTES}
 attrmap -modattr {_ATTRIBUTES}
-write_verilog -norename -noattr design.v
+write_verilog -norename design.v
 """
 
 # Verilog's tokens that can be names: escaped identifiers (a backslash up to white space) and

@@ -181,3 +181,19 @@ def test_the_rsqrt_table_is_lut_logic_on_ecp5():
     assert "DP16KD" not in cells and cells["LUT4"] > 500, cells
     cells = _cells(Rsqrt(LightingConfig().rsqrt), "ecp5")
     assert cells.get("DP16KD") == 1, cells
+
+
+def test_the_verilog_keeps_the_memory_styles_and_no_other_attribute():
+    """Synthesis reads the Verilog, not the RTLIL: the styles must survive the export."""
+    import re
+
+    from fxshade.hdl.export import verilog
+    from fxshade.hdl.lighting_units import Rsqrt
+    free = Lobe(LOBES["small"].replace(pipeline=Pipeline(multiplier="ecp5",
+                                                          free_running=True)))
+    text, _ = verilog(free)
+    assert re.findall(r"\(\*[^*]*\*\)", text) == ['(* ram_style = "distributed" *)']
+    text, _ = verilog(Rsqrt(LightingConfig().rsqrt, multiplier="ecp5"))
+    assert re.findall(r"\(\*[^*]*\*\)", text) == ['(* rom_style = "logic" *)']
+    for unit in (Lobe(), Light(), Lobe(LOBES["small"])):
+        assert "(*" not in verilog(unit)[0]
