@@ -420,7 +420,7 @@ class _StageComponent(wiring.Component):
 
 def stage_latency(columns, pipeline):
     """The latency of a stage of ``columns`` register columns built alone on ``pipeline``:
-    with ``free_running``, its output FIFO's register more."""
+    with ``free_running``, its output FIFO's three clocks more."""
     return columns + (CREDIT_LATENCY if pipeline.free_running else 0)
 
 

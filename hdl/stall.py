@@ -24,15 +24,19 @@ backpressure every sample leaves once, in order, and a refused output holds its 
 its payload (the last column's sample is copied into the buffer on the refused edge).
 """
 
-from amaranth.hdl import Mux, Signal, unsigned
+from amaranth.hdl import Array, Mux, Signal, unsigned
 from amaranth.lib import memory
 
-__all__ = ["registered_enable", "skid_output", "credit_capacity", "CREDIT_LATENCY",
+__all__ = ["registered_enable", "skid_output", "credit_capacity", "CREDIT_LATENCY", "BANK_DEPTH",
            "credit_output"]
 
-#: Clock edges that :func:`credit_output` adds to a free-running pipeline's latency: its output
-#: register.
-CREDIT_LATENCY = 1
+#: Clock edges that :func:`credit_output` adds to a free-running pipeline's latency: the write
+#: into its storage, the read of its banks and its output register.
+CREDIT_LATENCY = 3
+
+#: Entries of a bank of the FIFO's storage: ECP5's LUT RAM (DPR16X4), so that a bank's read is
+#: one LUT RAM and no multiplexer.
+BANK_DEPTH = 16
 
 
 def registered_enable(name="pipe_en"):
@@ -91,13 +95,13 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     ``capacity``. ``room`` comes from a counter, a register: the output's ``ready`` reaches
     no clock enable and no ``ready`` of the input in the same cycle.
 
-    The output is a register, the FIFO's head: a sample enters it straight from the last
-    column when nothing waits before it (:data:`CREDIT_LATENCY`, one edge), else it waits in
-    the storage, whose asynchronous read (LUT RAM, or flip-flops where there is none) feeds
-    the head; the head's multiplexer keeps synthesis from turning the read into a block RAM's,
-    whose output is slow (5.6 ns on ECP5). The stream's rules hold: the head holds its valid
-    bit and payload until taken. Synthesis may still fold the read address's register into
-    the read and take a block RAM: ``memory_attrs`` says where it must not.
+    The output is a register, the head of a two-entry queue: a sample is written into the
+    storage (banks of :data:`BANK_DEPTH` entries) on one edge, every bank is read into a
+    register of its own on the next, and the bank holding it goes into the queue on the one
+    after, :data:`CREDIT_LATENCY` edges in all: no path reads a bank and chooses between
+    banks. Synthesis may fold the read address's register into the read and take a block RAM,
+    whose output is slow (5.8 ns on ECP5): ``memory_attrs`` says where it must not. The
+    stream's rules hold: the head holds its valid bit and payload until taken.
 
     Parameters
     ----------
@@ -120,34 +124,62 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     """
     assert capacity >= 2 and capacity & (capacity - 1) == 0, capacity
     width = len(payload)
-    storage = memory.Memory(shape=unsigned(width), depth=capacity, init=[],
-                            attrs=memory_attrs or {})
-    m.submodules[f"{name}_fifo"] = storage
-    write = storage.write_port()
-    read = storage.read_port(domain="comb")
+    depth = min(capacity, BANK_DEPTH)
+    banks = capacity // depth
+    low = depth.bit_length() - 1  # address bits within a bank
     bits = capacity.bit_length()  # one more than the address: full and empty differ
     produce = Signal(bits, name=f"{name}_produce")
     consume = Signal(bits, name=f"{name}_consume")
+    stored = produce != consume
+    # The read in two steps, so that no path has a bank's read and the choice between banks:
+    # every bank is read at the low bits of consume into a register of its own (stage 1),
+    # then the bank that consume's high bits named goes into the two-entry output queue.
+    issue = Signal(name=f"{name}_issue")
+    read_valid = Signal(name=f"{name}_read_valid")
+    read_bank = Signal(range(banks), name=f"{name}_read_bank")
+    read_data = []
+    for bank in range(banks):
+        storage = memory.Memory(shape=unsigned(width), depth=depth, init=[],
+                                attrs=memory_attrs or {})
+        m.submodules[f"{name}_fifo{bank}"] = storage
+        write = storage.write_port()
+        read = storage.read_port(domain="comb")
+        selected = produce[low:bits - 1] == bank if banks > 1 else 1
+        m.d.comb += [write.addr.eq(produce[:low]), write.data.eq(payload),
+                     write.en.eq(valid & selected), read.addr.eq(consume[:low])]
+        data = Signal(width, name=f"{name}_read{bank}", reset_less=True)
+        m.d.sync += data.eq(read.data)
+        read_data.append(data)
+    with m.If(valid):
+        m.d.sync += produce.eq(produce + 1)
+    with m.If(issue):
+        m.d.sync += consume.eq(consume + 1)
+    m.d.sync += read_valid.eq(issue)
+    if banks > 1:
+        m.d.sync += read_bank.eq(consume[low:bits - 1])
+    arriving = Array(read_data)[read_bank] if banks > 1 else read_data[0]
+    # The output queue: head (the output) and one behind it.
     head = Signal(width, name=f"{name}_head", reset_less=True)
     head_valid = Signal(name=f"{name}_head_valid")
-    stored = produce != consume
-    head_free = ~head_valid | out_ready
-    # A sample goes straight into a free head when nothing is stored before it, else into the
-    # storage, and the head takes the oldest stored one: in order either way.
-    bypass = valid & ~stored & head_free
-    take = stored & head_free
-    m.d.comb += [write.addr.eq(produce[:-1]), write.data.eq(payload),
-                 write.en.eq(valid & ~bypass), read.addr.eq(consume[:-1])]
-    with m.If(valid & ~bypass):
-        m.d.sync += produce.eq(produce + 1)
-    with m.If(take):
-        m.d.sync += [head.eq(read.data), head_valid.eq(1), consume.eq(consume + 1)]
-    with m.Elif(bypass):
-        m.d.sync += [head.eq(payload), head_valid.eq(1)]
-    with m.Elif(out_ready):
-        m.d.sync += head_valid.eq(0)
-    delivered = head_valid & out_ready
+    second = Signal(width, name=f"{name}_second", reset_less=True)
+    second_valid = Signal(name=f"{name}_second_valid")
+    taken = head_valid & out_ready
+    # A read issued now arrives in two clocks: issue only while the queue, after this clock,
+    # holds at most one sample with the read in flight counted.
+    occupied = head_valid.as_unsigned() + second_valid + read_valid - taken
+    m.d.comb += issue.eq(stored & (occupied < 2))
+    with m.If(taken):
+        m.d.sync += [head.eq(Mux(second_valid, second, arriving)),
+                     head_valid.eq(second_valid | read_valid),
+                     second.eq(arriving), second_valid.eq(second_valid & read_valid)]
+    with m.Elif(~head_valid):
+        m.d.sync += [head.eq(arriving), head_valid.eq(read_valid)]
+    with m.Elif(~second_valid):
+        m.d.sync += [second.eq(arriving), second_valid.eq(read_valid)]
+    delivered = taken
+    # At most capacity, a power of two: its top bit is set exactly when the credits are spent.
     pending = Signal(range(capacity + 1), name=f"{name}_pending")
-    m.d.sync += pending.eq(pending + accepted - delivered)
-    m.d.comb += [room.eq(pending != capacity), out_valid.eq(head_valid),
-                 out_payload.eq(head)]
+    # One carry chain: the change is -1, 0 or +1 (all ones, zero or one in pending's width).
+    change = Mux(accepted, Mux(delivered, 0, 1), Mux(delivered, (1 << len(pending)) - 1, 0))
+    m.d.sync += pending.eq((pending + change)[:len(pending)])
+    m.d.comb += [room.eq(~pending[-1]), out_valid.eq(head_valid), out_payload.eq(head)]

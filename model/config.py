@@ -191,11 +191,11 @@ class Pipeline:
         at the output, and the input's ``ready`` is high while fewer samples are in flight
         and in the FIFO than it holds (credits), so none is ever lost. The stall then reaches
         no register of the datapath: the choice for a deep pipeline, whose clock enable would
-        fan out to every flip-flop. The latency is one clock more (the FIFO's output
-        register); the throughput stays one sample per clock; the FIFO costs a power of two
-        above the latency of output words (in LUT RAM, or flip-flops on iCE40) and three
-        counters. Exclusive with
-        ``registered_stall``.
+        fan out to every flip-flop. The latency is three clocks more (the FIFO's write, the
+        read of its banks and its output register); the throughput stays one sample per clock;
+        the FIFO costs a power of two above the latency of output words (in LUT RAM, or
+        flip-flops on iCE40), a register per bank of 16 of them, and three counters.
+        Exclusive with ``registered_stall``.
 
     The multipliers are ``d * n``, the ``k`` squarings and, with normalization, ``* (n + A)``
     and ``* 1/B`` (:meth:`DatapathConfig.multiplications`); those by constants (``n_const``,

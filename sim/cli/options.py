@@ -79,7 +79,7 @@ def add_pipeline_arguments(parser):
                             "stall (same latency and throughput; the baselines' too)")
     group.add_argument("--free-running", action="store_const", const=True,
                        help="no clock enable: the pipeline moves every clock into an output "
-                            "FIFO, and input ready comes from credits (one cycle more, same "
+                            "FIFO, and input ready comes from credits (three cycles more, same "
                             "throughput; the lobe and the lighting unit)")
 
 
