@@ -68,13 +68,22 @@ def _running(pid):
         return True
 
 
+def _default_signals():
+    # A child inherits its parent's ignored signals and signal mask: the parent under test
+    # must start as a command started from a shell does, whatever the test process before it
+    # left (in a full run, SIGINT once never reached it).
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_SETMASK, [])
+
+
 def _start_parent(tmp_path):
     script = tmp_path / "parent.py"
     script.write_text(PARENT)
     pids = tmp_path / "pids"
     pids.mkdir()
     parent = subprocess.Popen([sys.executable, str(script), str(pids)],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              preexec_fn=_default_signals)
     deadline = time.monotonic() + 60
     while len(os.listdir(pids)) < 2:
         assert parent.poll() is None, parent.communicate()
