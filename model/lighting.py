@@ -646,9 +646,13 @@ def _terms(inputs, config, threads):
     return diffuse, specular
 
 
-def lighting_reference(inputs, config=None):
+def lighting_reference(inputs, config=None, *, lobe=None):
     """The same formula in float64 with exact normalization and dot products and the seed
-    lobe in real arithmetic: ``{"r", "g", "b"}`` in output LSBs (unrounded, saturated)."""
+    lobe in real arithmetic: ``{"r", "g", "b"}`` in output LSBs (unrounded, saturated).
+
+    ``lobe``, a function ``lobe(c, n)`` of float arrays (``c = N^.H``), replaces the seed lobe
+    (for instance by Blinn-Phong's ``cos**n``); the normalization ``s(n)`` and the gating stay.
+    """
     config = LightingConfig() if config is None else config
     inputs = check_fragments(inputs, config)
     fn = 2.0 ** -config.normal_frac
@@ -656,9 +660,12 @@ def lighting_reference(inputs, config=None):
     normal = [inputs[f"n{axis}"] * fn for axis in _AXES]
     inv_length = 1.0 / np.sqrt(sum(v * v for v in normal))
     c_max = float(config.colour_max)
-    lobe = config.lobe
+    settings = config.lobe
+    if lobe is None:
+        def lobe(c, n):
+            return lyon(c, n, settings.exponent)
     n = inputs["n"].astype(np.float64)
-    norm = lobe.normalization.factor(n) if lobe.normalization.enabled else 1.0
+    norm = settings.normalization.factor(n) if settings.normalization.enabled else 1.0
     outputs = {}
     terms = []
     for light in range(config.lights):
@@ -666,7 +673,7 @@ def lighting_reference(inputs, config=None):
         dh = sum(normal[i] * (inputs[f"h{light}{axis}"] * fl) for i, axis in enumerate(_AXES))
         gate = dl > 0
         diffuse = np.where(gate, dl * inv_length, 0.0)
-        specular = np.where(gate, lyon(dh * inv_length, n, lobe.exponent) * norm, 0.0)
+        specular = np.where(gate, lobe(dh * inv_length, n) * norm, 0.0)
         terms.append((diffuse, specular))
     for c in CHANNELS:
         total = inputs[f"ka{c}"] * inputs[f"la{c}"] / c_max ** 2

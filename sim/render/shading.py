@@ -92,35 +92,11 @@ def render_blinn_phong(frame):
 
 
 def float_lighting(inputs, config, lobe):
-    """The unit's formula in float64 on checked input codes with the lobe ``lobe(c, n)``
-    (``c = N^.H`` float, ``n`` float), times the configuration's normalization ``s(n)``:
-    ``{r, g, b}`` in output LSBs, saturated to ``[0, C]``. With the seed lobe this is
-    :func:`~fxshade.model.lighting.lighting_reference`."""
-    fn = 2.0 ** -config.normal_frac
-    fl = 2.0 ** -config.direction_frac
-    normal = [inputs[f"n{axis}"] * fn for axis in "xyz"]
-    inv_length = 1.0 / np.sqrt(sum(v * v for v in normal))
-    c_max = float(config.colour_max)
-    settings = config.lobe
-    n = inputs["n"].astype(np.float64)
-    norm = settings.normalization.factor(n) if settings.normalization.enabled else 1.0
-    terms = []
-    for light in range(config.lights):
-        dl = sum(normal[i] * (inputs[f"l{light}{axis}"] * fl) for i, axis in enumerate("xyz"))
-        dh = sum(normal[i] * (inputs[f"h{light}{axis}"] * fl) for i, axis in enumerate("xyz"))
-        gate = dl > 0
-        diffuse = np.where(gate, dl * inv_length, 0.0)
-        cos = np.minimum(dh * inv_length, 1.0)
-        specular = np.where(gate, lobe(cos, n) * norm, 0.0)
-        terms.append((diffuse, specular))
-    outputs = {}
-    for c in CHANNELS:
-        total = inputs[f"ka{c}"] * inputs[f"la{c}"] / c_max ** 2
-        for light, (diffuse, specular) in enumerate(terms):
-            total = total + inputs[f"lc{light}{c}"] / c_max * (
-                inputs[f"kd{c}"] / c_max * diffuse + inputs[f"ks{c}"] / c_max * specular)
-        outputs[c] = np.clip(total, 0.0, 1.0) * c_max
-    return outputs
+    """The unit's formula in float64 on input codes with the lobe ``lobe(c, n)`` (``c = N^.H``
+    clamped to at most 1, ``n`` float), times the configuration's normalization ``s(n)``:
+    ``{r, g, b}`` in output LSBs, saturated to ``[0, C]``
+    (:func:`~fxshade.model.lighting.lighting_reference` with that lobe)."""
+    return lighting_reference(inputs, config, lobe=lambda c, n: lobe(np.minimum(c, 1.0), n))
 
 
 def render_rtl(frame, unit_image=None, *, cache_dir=None):
