@@ -116,11 +116,27 @@ def _specs(inventory):
 
 # The rsqrt.
 
+#: Index bits of the first level of a table built from LUTs (:func:`_logic_table`): one LUT4
+#: per output bit; every later level chooses among 8 by 3 bits.
+_TABLE_FIRST_BITS, _TABLE_LEVEL_BITS = 4, 3
+
+
+def _table_levels(table_bits):
+    """Register columns of :func:`_logic_table` for ``table_bits`` index bits."""
+    rest = max(0, table_bits - _TABLE_FIRST_BITS)
+    return 1 + -(-rest // _TABLE_LEVEL_BITS)
+
+
+def _table_in_logic(pipeline):
+    return memory_attributes(pipeline.multiplier, "rom").get("rom_style") == "logic"
+
+
 def rsqrt_latency(config, pipeline):
-    """Columns of :func:`rsqrt_datapath`: the reduction, the table's read and its output
-    register, and per step three groups of products, ``h`` and the new ``y``."""
+    """Columns of :func:`rsqrt_datapath`: the reduction, the table (a block RAM's read and
+    its output register, or the levels of a table in LUTs), and per step three groups of
+    products, ``h`` and the new ``y``."""
     specs = _specs(config.multiplications())
-    columns = 3
+    columns = 1 + (_table_levels(config.table_bits) if _table_in_logic(pipeline) else 2)
     for step in range(len(config.steps)):
         columns += sum(group_latency([specs[f"rsqrt{step}_{part}"]], pipeline)
                        for part in ("square", "m", "h")) + 2
@@ -151,20 +167,22 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
         e = Mux(above, C(shift, e_shape), e)
         m_value = Mux(above, narrow(x << (config.m_frac - frac - 2 * shift), m_width), m_value)
     live = pipe.register({**live, "e": e, "m": m_value}, "rsqrt_reduce")
-    # The seed table: a ROM whose read register is the next column's.
-    rom = memory.Memory(shape=unsigned(config.table_format.word_bits),
-                        depth=2 ** config.table_bits, init=list(config.table),
-                        attrs=memory_attributes(pipeline.multiplier, "rom"))
-    m.submodules.rsqrt_table = rom
-    port = rom.read_port(domain="sync")
     index_shift = config.m_frac + 1 - config.table_bits
-    m.d.comb += [port.addr.eq(live["m"][index_shift:]), port.en.eq(pipe.enable)]
     if index_shift:
         name_unused(m, live["m"][:index_shift], "rsqrt_index")
-    live = pipe.register(live, "rsqrt_seed")
-    # The block RAM's output, unregistered, takes 5.6 ns from the clock (nextpnr, ECP5): a
-    # column of its own before the first product.
-    live = pipe.register({**live, "y": port.data}, "rsqrt_seed_out")
+    if _table_in_logic(pipeline):
+        live = _logic_table(m, pipe, config, live["m"][index_shift:], live)
+    else:
+        # The seed table: a ROM whose read register is the next column's.
+        rom = memory.Memory(shape=unsigned(config.table_format.word_bits),
+                            depth=2 ** config.table_bits, init=list(config.table))
+        m.submodules.rsqrt_table = rom
+        port = rom.read_port(domain="sync")
+        m.d.comb += [port.addr.eq(live["m"][index_shift:]), port.en.eq(pipe.enable)]
+        live = pipe.register(live, "rsqrt_seed")
+        # The block RAM's output, unregistered, takes 5.6 ns from the clock (nextpnr, ECP5):
+        # a column of its own before the first product.
+        live = pipe.register({**live, "y": port.data}, "rsqrt_seed_out")
     y_frac = config.table_frac
     for step, frac in enumerate(config.steps):
         name = f"rsqrt{step}"
@@ -197,6 +215,34 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
         y_frac = frac
     live.pop("m")
     return live.pop("y"), live.pop("e"), live
+
+
+def _logic_table(m, pipe, config, index, live):
+    """The seed table in LUTs, pipelined: the first column holds, for every value of the
+    index's high bits, the entry its low :data:`_TABLE_FIRST_BITS` bits choose (one LUT4 per
+    bit), and each later column chooses one of 8 by the next 3 high bits, until ``y`` is
+    left. Returns ``live`` with ``"y"`` added, after :func:`_table_levels` columns."""
+    width = config.table_format.word_bits
+    table = list(config.table)
+    first = min(_TABLE_FIRST_BITS, config.table_bits)
+    low, high = index[:first], index[first:]
+    rows = [Array(C(value, width) for value in table[start:start + (1 << first)])[low]
+            for start in range(0, len(table), 1 << first)]
+    level = 0
+    while True:
+        columns = {f"t{i}": row for i, row in enumerate(rows)}
+        if len(rows) == 1:
+            return {**pipe.register({**live, "y": rows[0]}, f"rsqrt_seed{level}")}
+        registered = pipe.register({**live, **columns, "high": high}, f"rsqrt_seed{level}")
+        live = {key: value for key, value in registered.items()
+                if not key.startswith("t") and key != "high"}
+        rows = [registered[f"t{i}"] for i in range(len(rows))]
+        high = registered["high"]
+        bits = min(_TABLE_LEVEL_BITS, len(high))
+        select, high = high[:bits], high[bits:]
+        rows = [Array(rows[start:start + (1 << bits)])[select]
+                for start in range(0, len(rows), 1 << bits)]
+        level += 1
 
 
 # The dot products.

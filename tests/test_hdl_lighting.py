@@ -58,8 +58,11 @@ def test_light_is_bit_exact_with_gaps_and_backpressure(name):
 @pytest.mark.parametrize("unit", [Rsqrt(), Rsqrt(RsqrtConfig(table_bits=5, table_frac=7,
                                                              steps=(12, 20)),
                                                  registered_stall=True),
+                                  Rsqrt(RsqrtConfig(table_bits=9, table_frac=9, steps=(16,)),
+                                        multiplier="ecp5"),
                                   Dot(), Combine(), Combine(LightingConfig(lights=2))],
-                         ids=["rsqrt", "rsqrt2", "dot", "combine", "combine2"])
+                         ids=["rsqrt", "rsqrt2", "rsqrt-ecp5-lut-table", "dot", "combine",
+                              "combine2"])
 def test_stages_are_bit_exact(unit):
     corners = unit.corner_inputs()
     inputs = {field: np.concatenate([corners[field][:60], codes]) for field, codes in
