@@ -8,7 +8,8 @@ from amaranth.hdl import C, Cat, Mux, Signal, signed, unsigned
 
 from fxshade.model.fixed import Rounding
 
-__all__ = ["shape_of", "narrow", "clamp_unit", "requantize", "requantize_difference", "name_unused"]
+__all__ = ["shape_of", "narrow", "clamp_unit", "requantize", "requantize_difference", "name_unused",
+           "select"]
 
 
 def shape_of(fmt):
@@ -23,6 +24,19 @@ def name_unused(m, bits, name):
     # exported Verilog has bits that nothing reads.
     unused = Signal(name=f"{name}_unused", attrs={"keep": 1})
     m.d.comb += unused.eq(bits.any())
+
+
+def select(values, index):
+    """``values[index]`` as a balanced tree of two-way multiplexers on the bits of ``index``
+    (unsigned; an index past the end gives the last value). Unlike an ``Array``, it makes no
+    parallel-case multiplexer, which Yosys writes as a Verilog function that Icarus rejects."""
+    values = list(values)
+    bit = 0
+    while len(values) > 1:
+        pairs = [values[i:i + 2] for i in range(0, len(values), 2)]
+        values = [Mux(index[bit], pair[-1], pair[0]) for pair in pairs]
+        bit += 1
+    return values[0]
 
 
 def narrow(value, width):

@@ -15,7 +15,7 @@ colour products are fabric rows on every target. The pipeline must have
 ``registers="every"``: a register column follows every group of products.
 """
 
-from amaranth.hdl import Array, C, Cat, Module, Mux, Signal, unsigned
+from amaranth.hdl import C, Cat, Module, Mux, Signal, unsigned
 from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -24,7 +24,7 @@ from fxshade.model.rsqrt import RsqrtConfig
 from fxshade.model.targets import memory_attributes
 
 from .dsp import build_product, product_latency
-from .fixed import name_unused, narrow, shape_of
+from .fixed import name_unused, narrow, select, shape_of
 from .lobe import columns as lobe_columns, lobe_datapath
 from .pipe import build_stream
 from .stall import CREDIT_LATENCY
@@ -226,7 +226,7 @@ def _logic_table(m, pipe, config, index, live):
     table = list(config.table)
     first = min(_TABLE_FIRST_BITS, config.table_bits)
     low, high = index[:first], index[first:]
-    rows = [Array(C(value, width) for value in table[start:start + (1 << first)])[low]
+    rows = [select([C(value, width) for value in table[start:start + (1 << first)]], low)
             for start in range(0, len(table), 1 << first)]
     level = 0
     while True:
@@ -239,8 +239,8 @@ def _logic_table(m, pipe, config, index, live):
         rows = [registered[f"t{i}"] for i in range(len(rows))]
         high = registered["high"]
         bits = min(_TABLE_LEVEL_BITS, len(high))
-        select, high = high[:bits], high[bits:]
-        rows = [Array(rows[start:start + (1 << bits)])[select]
+        choice, high = high[:bits], high[bits:]
+        rows = [select(rows[start:start + (1 << bits)], choice)
                 for start in range(0, len(rows), 1 << bits)]
         level += 1
 
@@ -543,8 +543,8 @@ class LightingUnit(_StageComponent):
             if name.startswith(("l0", "h0", "lc0")):
                 prefix = name[:2] if name.startswith("lc") else name[:1]
                 axis = name[len(prefix) + 1:]
-                choices = Array(getattr(hold, f"{prefix}{light}{axis}") for light in range(count))
-                values[name] = choices[index]
+                values[name] = select([getattr(hold, f"{prefix}{light}{axis}")
+                                       for light in range(count)], index)
             elif not name.startswith(("l", "h")) or name.startswith("la"):
                 values[name] = getattr(hold, name)
         pipeline = self._config.pipeline

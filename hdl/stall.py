@@ -24,8 +24,10 @@ backpressure every sample leaves once, in order, and a refused output holds its 
 its payload (the last column's sample is copied into the buffer on the refused edge).
 """
 
-from amaranth.hdl import Array, Mux, Signal, unsigned
+from amaranth.hdl import Mux, Signal, unsigned
 from amaranth.lib import memory
+
+from .fixed import select
 
 __all__ = ["registered_enable", "skid_output", "credit_capacity", "CREDIT_LATENCY", "BANK_DEPTH",
            "credit_output"]
@@ -157,7 +159,7 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     m.d.sync += read_valid.eq(issue)
     if banks > 1:
         m.d.sync += read_bank.eq(consume[low:bits - 1])
-    arriving = Array(read_data)[read_bank] if banks > 1 else read_data[0]
+    arriving = select(read_data, read_bank)
     # The output queue: head (the output) and one behind it.
     head = Signal(width, name=f"{name}_head", reset_less=True)
     head_valid = Signal(name=f"{name}_head_valid")

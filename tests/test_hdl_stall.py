@@ -192,11 +192,10 @@ def test_the_verilog_keeps_the_memory_styles_and_no_other_attribute():
     free = Lobe(LOBES["small"].replace(pipeline=Pipeline(multiplier="ecp5",
                                                           free_running=True)))
     text, _ = verilog(free)
-    # write_verilog marks its exclusive case statements parallel_case: that one stays.
-    styles = set(re.findall(r"\(\*[^*]*\*\)", text)) - {"(* parallel_case *)"}
+    styles = set(re.findall(r"\(\*[^*]*\*\)", text))
     assert styles == {'(* ram_style = "distributed" *)'}  # one per bank
+    # On ECP5 the seed table is pipelined LUT logic, not a memory at all.
     text, _ = verilog(Rsqrt(LightingConfig().rsqrt, multiplier="ecp5"))
-    assert set(re.findall(r"\(\*[^*]*\*\)", text)) - {"(* parallel_case *)"} == \
-        {'(* rom_style = "logic" *)'}
+    assert "(*" not in text and "rsqrt_seed0_t0" in text and "rsqrt_table" not in text
     for unit in (Lobe(), Light(), Lobe(LOBES["small"])):
         assert "(*" not in verilog(unit)[0]
