@@ -196,6 +196,7 @@ def test_the_verilog_keeps_the_memory_styles_and_no_other_attribute():
     assert styles == {'(* ram_style = "distributed" *)'}  # one per bank
     # On ECP5 the seed table is pipelined LUT logic, not a memory at all.
     text, _ = verilog(Rsqrt(LightingConfig().rsqrt, multiplier="ecp5"))
-    assert "(*" not in text and "rsqrt_seed0_t0" in text and "rsqrt_table" not in text
+    assert "(*" not in text and "rsqrt_seed1_" in text
+    assert not re.search(r"reg\s*\[[^\]]*\]\s*\S+\s+\[\d+:\d+\]\s*;", text)  # no memory
     for unit in (Lobe(), Light(), Lobe(LOBES["small"])):
         assert "(*" not in verilog(unit)[0]
