@@ -27,7 +27,7 @@ from .dsp import build_product, product_latency
 from .fixed import name_unused, narrow, select, shape_of
 from .lobe import columns as lobe_columns, lobe_datapath
 from .pipe import build_stream
-from .stall import CREDIT_LATENCY
+from .stall import stall_latency
 
 __all__ = ["LightingUnit", "RsqrtUnit", "DotUnit", "CombineUnit", "rsqrt_datapath",
            "dots_datapath", "combine_datapath", "products", "lighting_latency", "rsqrt_latency",
@@ -428,9 +428,9 @@ def lighting_latency(config):
     specs = _specs(config.multiplications())
     scale = group_latency([specs["scale_l0"], specs["scale_h0"]], config.pipeline)
     issue = config.clocks_per_fragment if config.clocks_per_fragment > 1 else 0
-    credit = CREDIT_LATENCY if config.pipeline.free_running else 0
     return (issue + dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 2 +
-            scale + 1 + lobe_columns(config.lobe) + combine_latency(config) + credit)
+            scale + 1 + lobe_columns(config.lobe) + combine_latency(config) +
+            stall_latency(config.pipeline))
 
 
 def _stream_signature(formats):
@@ -467,7 +467,7 @@ class _StageComponent(wiring.Component):
 def stage_latency(columns, pipeline):
     """The latency of a stage of ``columns`` register columns built alone on ``pipeline``:
     with ``free_running``, its output FIFO's three clocks more."""
-    return columns + (CREDIT_LATENCY if pipeline.free_running else 0)
+    return columns + stall_latency(pipeline)
 
 
 class LightingUnit(_StageComponent):

@@ -14,7 +14,7 @@ from fxshade.model.targets import memory_attributes
 from .dsp import build_product, product_latency
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
 from .pipe import build_stream
-from .stall import CREDIT_LATENCY
+from .stall import stall_latency
 
 __all__ = ["LobeUnit", "latency", "columns", "lobe_datapath"]
 
@@ -23,7 +23,7 @@ def latency(config):
     """Clock edges from the acceptance of a sample to its output, without stalls: the
     :func:`columns`, and with ``pipeline.free_running`` the output FIFO's
     :data:`~fxshade.hdl.stall.CREDIT_LATENCY`."""
-    return columns(config) + (CREDIT_LATENCY if config.pipeline.free_running else 0)
+    return columns(config) + stall_latency(config.pipeline)
 
 
 def columns(config):

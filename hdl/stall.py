@@ -29,7 +29,8 @@ from amaranth.lib import memory
 
 from .fixed import select
 
-__all__ = ["registered_enable", "skid_output", "credit_capacity", "CREDIT_LATENCY", "BANK_DEPTH",
+__all__ = ["registered_enable", "skid_output", "stall_latency", "credit_capacity",
+           "CREDIT_LATENCY", "BANK_DEPTH",
            "credit_output"]
 
 #: Clock edges that :func:`credit_output` adds to a free-running pipeline's latency: the write
@@ -75,6 +76,13 @@ def skid_output(m, en, *, valid, payload, in_ready, out_valid, out_ready, out_pa
         out_valid.eq(valid | ~en),
         out_payload.eq(Mux(en, payload, skid)),
     ]
+
+
+def stall_latency(pipeline):
+    """Clock edges that the stall of ``pipeline`` adds to its columns:
+    :data:`CREDIT_LATENCY` when it is free-running, else none (the skid buffer of a registered
+    stall adds none)."""
+    return CREDIT_LATENCY if pipeline.free_running else 0
 
 
 def credit_capacity(latency):
