@@ -228,6 +228,10 @@ class LightingConfig:
         """``C``, the code of 1.0."""
         return 2 ** self.colour_bits - 1
 
+    def colour_codes(self, values):
+        """The codes nearest to colour values in [0, 1] (``round(v C)``): int64."""
+        return np.rint(np.asarray(values, dtype=np.float64) * self.colour_max).astype(np.int64)
+
     @property
     def n_format(self):
         return FixedFormat(False, self.n_max.bit_length(), 0)

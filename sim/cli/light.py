@@ -54,7 +54,7 @@ def _colour(text, flag, config):
     values = _triple(text, flag)
     if ((values < 0) | (values > 1)).any():
         raise ValueError(f"--{flag} must lie in [0, 1] per channel, not {text!r}")
-    return np.rint(values * config.colour_max).astype(np.int64)
+    return config.colour_codes(values)
 
 
 def fragment_from_args(args, config):

@@ -228,7 +228,7 @@ def normal_codes(gbuffer, config):
     todo = np.arange(len(pixels))
     for step in range(64):
         scaled = unit[todo] * target[todo, None]
-        trial = np.clip(np.rint(scaled / lsb), fmt.min_code, fmt.max_code).astype(np.int64)
+        trial = fmt.quantize(scaled, name="normal")
         x = (trial * trial).sum(axis=1)
         high, low = x > rsqrt.x_max_code, x < rsqrt.x_min_code
         good = ~(high | low)

@@ -215,10 +215,6 @@ def half_vector(direction):
     return half / np.linalg.norm(half)
 
 
-def _colour_codes(values, config):
-    return np.rint(np.asarray(values) * config.colour_max).astype(np.int64)
-
-
 def scene_fragments(normal_codes, scene, config):
     """The unit's inputs ``{field: int64 codes}`` of the frame: the normals ``normal_codes``
     (``(count, 3)``) and the scene's lights and material, constant over the fragments.
@@ -250,7 +246,7 @@ def scene_fragments(normal_codes, scene, config):
             direction, colour = VIEW, (0.0, 0.0, 0.0)
         l_codes = quantize_directions(direction[None], fmt)[0]
         h_codes = quantize_directions(half_vector(direction)[None], fmt)[0]
-        lc = _colour_codes(colour, config)
+        lc = config.colour_codes(colour)
         for i, axis in enumerate("xyz"):
             values[f"l{index}{axis}"] = l_codes[i]
             values[f"h{index}{axis}"] = h_codes[i]
@@ -258,9 +254,9 @@ def scene_fragments(normal_codes, scene, config):
             values[f"lc{index}{c}"] = lc[i]
     material = scene.material
     for name in ("ka", "kd", "ks"):
-        codes = _colour_codes(getattr(material, name), config)
+        codes = config.colour_codes(getattr(material, name))
         values.update({f"{name}{c}": codes[i] for i, c in enumerate(CHANNELS)})
-    ambient = _colour_codes(scene.ambient, config)
+    ambient = config.colour_codes(scene.ambient)
     values.update({f"la{c}": ambient[i] for i, c in enumerate(CHANNELS)})
     values["n"] = material.n
     return {name: np.ascontiguousarray(np.broadcast_to(np.int64(values[name]), (count,)))
