@@ -1,6 +1,6 @@
 """Multiplication by a constant with shifts and adds, in canonical signed-digit form."""
 
-from amaranth.hdl import C, Signal, signed
+from amaranth.hdl import C, Cat, Signal, signed
 
 from .fixed import narrow
 
@@ -76,18 +76,32 @@ def constant_multiply_latency(constant):
     return (len(csd_digits(constant)) - 1).bit_length()
 
 
+def _low_bits(value, count):
+    """The low ``count`` bits of the signed ``value``, sign-extended where it is narrower."""
+    if len(value) < count:
+        value = Cat(value, value[-1].replicate(count - len(value)))
+    return value[:count]
+
+
 def pipelined_constant_multiply(m, value, constant, *, enable, name):
     """:func:`constant_multiply` with a register column after each level of the adder tree,
     under the clock enable ``enable``: one carry chain a column. The signed digits are summed
     as signed terms (the total is the exact, non-negative product), ``constant_multiply_latency``
-    edges after ``value``."""
+    edges after ``value``.
+
+    Each partial sum is as wide as the bound of its digits needs, and its low bits below the
+    other term's lowest digit pass by the adder, so that a carry chain covers only the bits
+    where both terms can be non-zero."""
     width = len(value) + constant.bit_length()
     digits = csd_digits(constant)
     if not digits:
         return C(0, max(width, 1))
-    # Terms with their sign: a negative digit is subtracted where it meets another term (no
-    # negation, whose operand the export cannot widen).
-    terms = [((value << shift).as_signed(), sign) for shift, sign in digits]
+    largest = (1 << len(value)) - 1
+    # Terms: (value, sign, low, bound): a signed value whose bits below `low` are zero and
+    # whose magnitude is at most `bound`. A negative digit is subtracted where it meets another
+    # term (no negation, whose operand the export cannot widen).
+    unsigned_value = Cat(value, C(0, 1)).as_signed()
+    terms = [(unsigned_value << shift, sign, shift, largest << shift) for shift, sign in digits]
     level = 0
     while len(terms) > 1:
         terms.sort(key=lambda term: -term[1])    # positive terms first, stable
@@ -95,19 +109,28 @@ def pipelined_constant_multiply(m, value, constant, *, enable, name):
         terms = []
         for index, pair in enumerate(pairs):
             if len(pair) == 1:
-                value_, sign = pair[0]
+                total, sign, low, bound = pair[0]
             else:
-                (a, sa), (b, sb) = pair
-                value_, sign = (a + b, sa) if sa == sb else (a - b, sa)
-            # A partial sum of the digits lies within +-2**width: width + 1 signed bits.
-            reg = Signal(signed(width + 1), name=f"{name}_l{level}_{index}", reset_less=True)
+                (a, sa, la, ba), (b, sb, lb, bb) = pair
+                # Below `split` b is zero (and so is a below its own low bit, in a sum): there
+                # a's or b's bits pass by the adder, with no carry or borrow out of them.
+                if sa == sb:
+                    split = max(la, lb)
+                    below = _low_bits(a if la < lb else b, split)
+                    high = (a >> split) + (b >> split)
+                else:
+                    split = lb
+                    below = _low_bits(a, split)
+                    high = (a >> split) - (b >> split)
+                total = Cat(below, high).as_signed() if split else high
+                low, sign, bound = min(la, lb), sa, ba + bb
+            reg = Signal(signed(bound.bit_length() + 1), name=f"{name}_l{level}_{index}",
+                         reset_less=True)
             with m.If(enable):
-                m.d.sync += reg.eq(value_)
-            terms.append((reg, sign))
+                m.d.sync += reg.eq(total)
+            terms.append((reg, sign, low, bound))
         level += 1
-    total, sign = terms[0]
+    total, sign, _, _ = terms[0]
     assert sign > 0, "a non-negative constant's digits sum to a positive term"
-    terms = [total]
     assert level == constant_multiply_latency(constant)
-    return narrow(terms[0].as_unsigned(), width)
-
+    return narrow(total.as_unsigned(), width)

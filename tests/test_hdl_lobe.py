@@ -9,7 +9,8 @@ from amaranth.hdl import ClockDomain, Fragment, Module
 from amaranth.sim import Simulator
 from hypothesis import assume, given, strategies as st
 
-from fxshade.hdl.constmul import constant_multiply_latency, csd_digits
+from fxshade.hdl.constmul import (constant_multiply_latency, csd_digits,
+                                  pipelined_constant_multiply)
 from fxshade.hdl.lobe import LobeUnit, latency
 from fxshade.hdl.units import Lobe
 from fxshade.sim.verify.stream import run_stream as drive
@@ -368,6 +369,37 @@ def test_csd_digits():
         assert all(b - a >= 2 for a, b in zip(shifts, shifts[1:]))
     with pytest.raises(ValueError, match="constant"):
         csd_digits(-1)
+
+
+@pytest.mark.parametrize("constant", [0, 1, 3, 7, 0b1011011101, 12345, 32897, 65535, 99991])
+@pytest.mark.parametrize("width", [1, 5, 23])
+def test_pipelined_constant_multiply_is_exact(constant, width):
+    """Every product exact, at the declared latency, for operands with the top bit set too (a
+    term sign-extended from it would be negative), of digits of both signs and widths narrower
+    than the shifts."""
+    from amaranth.hdl import C, Signal
+
+    m = Module()
+    value = Signal(width)
+    toggle = Signal()
+    m.d.sync += toggle.eq(~toggle)  # a clock domain even for a constant of one digit
+    product = pipelined_constant_multiply(m, value, constant, enable=C(1, 1), name="k")
+    latency = constant_multiply_latency(constant)
+    rng = np.random.default_rng(constant + width)
+    values = [0, (1 << width) - 1, 1 << (width - 1)] + list(rng.integers(0, 1 << width, 40))
+    got = []
+
+    async def testbench(ctx):
+        for code in values + [0] * latency:
+            ctx.set(value, int(code))
+            got.append(ctx.get(product))
+            await ctx.tick()
+
+    sim = Simulator(m)
+    sim.add_clock(1e-6)
+    sim.add_testbench(testbench)
+    sim.run()
+    assert got[latency:] == [int(code) * constant for code in values]
 
 
 def test_rejects_other_configs():
