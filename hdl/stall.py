@@ -30,12 +30,15 @@ from amaranth.lib import memory
 from .fixed import select
 
 __all__ = ["registered_enable", "skid_output", "stall_latency", "credit_capacity",
-           "CREDIT_LATENCY", "BANK_DEPTH",
+           "CREDIT_LATENCY", "BANK_DEPTH", "QUEUE_ENTRIES",
            "credit_output"]
 
 #: Clock edges that :func:`credit_output` adds to a free-running pipeline's latency: the write
-#: into its storage, the read of its banks and its output register.
-CREDIT_LATENCY = 3
+#: into its storage, the read of its banks, the choice of a bank and its output register.
+CREDIT_LATENCY = 4
+
+#: Entries of the output queue of :func:`credit_output`: its head and the reads in flight.
+QUEUE_ENTRIES = 3
 
 #: Entries of a bank of the FIFO's storage: ECP5's LUT RAM (DPR16X4), so that a bank's read is
 #: one LUT RAM and no multiplexer.
@@ -88,8 +91,8 @@ def stall_latency(pipeline):
 def credit_capacity(latency):
     """Entries of the output FIFO of a free-running pipeline of ``latency`` columns: the
     smallest power of two that holds every sample in flight with the output always ready
-    (``latency + CREDIT_LATENCY`` of them) with one to spare, so that the credits never
-    throttle the input then."""
+    (``latency + CREDIT_LATENCY`` of them) with two to spare, so that the credits, counted a
+    clock late (:func:`credit_output`), never throttle the input then."""
     return 1 << (latency + CREDIT_LATENCY + 1).bit_length()
 
 
@@ -100,18 +103,21 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
 
     The pipeline has no clock enable: a sample in it moves on every clock, whether or not the
     output takes anything. So the input may take a sample only if there will be room for it
-    at the end: ``room`` is high while fewer than ``capacity`` samples have been accepted and
-    not yet delivered (those in the pipeline and those in the FIFO), and the FIFO holds
-    ``capacity``. ``room`` comes from a counter, a register: the output's ``ready`` reaches
-    no clock enable and no ``ready`` of the input in the same cycle.
+    at the end: ``room`` is high while at most ``capacity - 2`` samples had been accepted and
+    not yet delivered (those in the pipeline and those in the FIFO) a clock before, so that
+    with the one the clock in between may have accepted, the FIFO, of ``capacity`` entries,
+    never overflows. ``room`` comes from a counter, a register, which counts the registered
+    acceptances and deliveries: the output's ``ready`` and the input's ``valid`` reach no
+    clock enable, no ``ready`` of the input and no carry chain in the same cycle.
 
-    The output is a register, the head of a two-entry queue: a sample is written into the
-    storage (banks of :data:`BANK_DEPTH` entries) on one edge, every bank is read into a
-    register of its own on the next, and the bank holding it goes into the queue on the one
-    after, :data:`CREDIT_LATENCY` edges in all: no path reads a bank and chooses between
-    banks. Synthesis may fold the read address's register into the read and take a block RAM,
-    whose output is slow (5.8 ns on ECP5): ``memory_attrs`` says where it must not. The
-    stream's rules hold: the head holds its valid bit and payload until taken.
+    The output is a register, the head of a queue of :data:`QUEUE_ENTRIES`: a sample is
+    written into the storage (banks of :data:`BANK_DEPTH` entries) on one edge, every bank is
+    read into a register of its own on the next, the bank holding it is chosen into a register
+    on the one after, and it goes into the queue on the next, :data:`CREDIT_LATENCY` edges in
+    all: no path reads a bank and chooses between banks, or chooses between banks and between
+    the queue's entries. Synthesis may fold the read address's register into the read and
+    take a block RAM, whose output is slow (5.8 ns on ECP5): ``memory_attrs`` says where it
+    must not. The stream's rules hold: the head holds its valid bit and payload until taken.
 
     Parameters
     ----------
@@ -167,29 +173,42 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     m.d.sync += read_valid.eq(issue)
     if banks > 1:
         m.d.sync += read_bank.eq(consume[low:bits - 1])
-    arriving = select(read_data, read_bank)
-    # The output queue: head (the output) and one behind it.
-    head = Signal(width, name=f"{name}_head", reset_less=True)
-    head_valid = Signal(name=f"{name}_head_valid")
-    second = Signal(width, name=f"{name}_second", reset_less=True)
-    second_valid = Signal(name=f"{name}_second_valid")
-    taken = head_valid & out_ready
-    # A read issued now arrives in two clocks: issue only while the queue, after this clock,
-    # holds at most one sample with the read in flight counted.
-    occupied = head_valid.as_unsigned() + second_valid + read_valid - taken
-    m.d.comb += issue.eq(stored & (occupied < 2))
-    with m.If(taken):
-        m.d.sync += [head.eq(Mux(second_valid, second, arriving)),
-                     head_valid.eq(second_valid | read_valid),
-                     second.eq(arriving), second_valid.eq(second_valid & read_valid)]
-    with m.Elif(~head_valid):
-        m.d.sync += [head.eq(arriving), head_valid.eq(read_valid)]
-    with m.Elif(~second_valid):
-        m.d.sync += [second.eq(arriving), second_valid.eq(read_valid)]
-    delivered = taken
-    # At most capacity, a power of two: its top bit is set exactly when the credits are spent.
-    pending = Signal(range(capacity + 1), name=f"{name}_pending")
+    # The bank chosen, into a register of its own: the sample arriving at the queue.
+    arriving = Signal(width, name=f"{name}_arriving", reset_less=True)
+    arriving_valid = Signal(name=f"{name}_arriving_valid")
+    m.d.sync += [arriving.eq(select(read_data, read_bank)), arriving_valid.eq(read_valid)]
+    # The output queue, entry 0 its head (the output): on a clock where the head is taken,
+    # every entry moves down one; the arriving sample goes into the first entry left empty.
+    entries = [Signal(width, name=f"{name}_queue{index}", reset_less=True)
+               for index in range(QUEUE_ENTRIES)]
+    entry_valid = [Signal(name=f"{name}_queue{index}_valid") for index in range(QUEUE_ENTRIES)]
+    taken = entry_valid[0] & out_ready
+    held = [Mux(taken, entry_valid[index + 1], entry_valid[index])
+            for index in range(QUEUE_ENTRIES - 1)] + [entry_valid[-1] & ~taken]
+    kept = [Mux(taken, entries[index + 1], entries[index])
+            for index in range(QUEUE_ENTRIES - 1)] + [entries[-1]]
+    for index in range(QUEUE_ENTRIES):
+        # The entries are filled from the head: the first empty one after the move.
+        first_empty = ~held[index] & (held[index - 1] if index else 1)
+        lands = arriving_valid & first_empty
+        m.d.sync += [entries[index].eq(Mux(lands, arriving, kept[index])),
+                     entry_valid[index].eq(held[index] | lands)]
+    # Issue a read only if the queue, after this clock, has room for it and for every read in
+    # flight, since a read arrives two clocks after it is issued.
+    occupied = sum(entry_valid[1:], entry_valid[0].as_unsigned()) - taken + read_valid + \
+        arriving_valid
+    m.d.comb += issue.eq(stored & (occupied < QUEUE_ENTRIES))
+    # The counter takes the acceptances and deliveries of the clock before, registered, so
+    # that neither the input's valid nor the output's ready reaches its carry chain. It
+    # starts at one: it is one more than the samples in flight a clock ago, so that its top
+    # bit is set as soon as one more acceptance, not yet counted, could fill the FIFO.
+    accepted_late = Signal(name=f"{name}_accepted_late")
+    delivered_late = Signal(name=f"{name}_delivered_late")
+    m.d.sync += [accepted_late.eq(accepted), delivered_late.eq(taken)]
+    pending = Signal(range(capacity + 2), name=f"{name}_pending", init=1)
     # One carry chain: the change is -1, 0 or +1 (all ones, zero or one in pending's width).
-    change = Mux(accepted, Mux(delivered, 0, 1), Mux(delivered, (1 << len(pending)) - 1, 0))
+    change = Mux(accepted_late, Mux(delivered_late, 0, 1),
+                 Mux(delivered_late, (1 << len(pending)) - 1, 0))
     m.d.sync += pending.eq((pending + change)[:len(pending)])
-    m.d.comb += [room.eq(~pending[-1]), out_valid.eq(head_valid), out_payload.eq(head)]
+    m.d.comb += [room.eq(~pending[-1]), out_valid.eq(entry_valid[0]),
+                 out_payload.eq(entries[0])]

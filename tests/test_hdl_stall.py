@@ -80,7 +80,7 @@ def test_credit_capacity_is_a_power_of_two_above_the_samples_in_flight():
     for latency in range(1, 300):
         capacity = credit_capacity(latency)
         assert capacity & (capacity - 1) == 0
-        assert latency + CREDIT_LATENCY < capacity <= 2 * (latency + CREDIT_LATENCY + 1)
+        assert latency + CREDIT_LATENCY + 2 <= capacity <= 2 * (latency + CREDIT_LATENCY + 1)
 
 
 def test_a_fifo_without_credits_fails_the_checks(monkeypatch):
