@@ -503,21 +503,33 @@ def rows_square(a, target):
     return total[:2 * width]
 
 
-def fabric_latency(b_width):
+def fabric_latency(b_width, registered_rows=False):
     """Enabled clock edges of :func:`fabric_product` with a ``b_width``-bit narrow operand:
-    one per level of its adder tree (the gated rows and the first level in the first)."""
-    return max(1, (b_width - 1).bit_length())
+    one per level of its adder tree (the gated rows and the first level in the first), and
+    one more with ``registered_rows``."""
+    return max(1, (b_width - 1).bit_length()) + bool(registered_rows)
 
 
-def fabric_product(m, a, b, *, enable, name):
+def fabric_product(m, a, b, *, enable, name, registered_rows=False):
     """``a * b`` as gated rows of ``a``, one per bit of ``b`` (the narrow operand, such as a
     colour code), summed by a binary tree with a register after each level, under the clock
     enable ``enable``: no DSP block on any target, one carry chain a column. Exact,
-    ``len(a) + len(b)`` bits, :func:`fabric_latency` edges after the operands."""
+    ``len(a) + len(b)`` bits, :func:`fabric_latency` edges after the operands.
+
+    With ``registered_rows`` the gated rows are registered before the first adder, so that
+    no path has both the gates (and the operands' fan-out to them) and a carry chain."""
     width = len(a) + len(b)
     # An AND with the bit, not a multiplexer to 0, which Yosys would make a register's
     # synchronous reset sharing a LUT with the clock enable.
     rows = [(a & b[index].replicate(len(a))) << index for index in range(len(b))]
+    if registered_rows:
+        staged = []
+        for index, row in enumerate(rows):
+            reg = Signal(len(a), name=f"{name}_row{index}", reset_less=True)
+            with m.If(enable):
+                m.d.sync += reg.eq(a & b[index].replicate(len(a)))
+            staged.append(reg << index)
+        rows = staged
     level = 0
     while len(rows) > 1 or level == 0:
         sums = [rows[i] + rows[i + 1] if i + 1 < len(rows) else rows[i]
@@ -530,7 +542,7 @@ def fabric_product(m, a, b, *, enable, name):
                 m.d.sync += reg.eq(narrow(value, len(reg)))
             rows.append(reg)
         level += 1
-    assert level == fabric_latency(len(b)), (level, len(b))
+    assert level + registered_rows == fabric_latency(len(b), registered_rows), (level, len(b))
     return narrow(rows[0], width)
 
 
@@ -539,7 +551,7 @@ def product_latency(spec, pipeline):
     :class:`~fxshade.model.config.Pipeline` ``pipeline``, without building it."""
     mapping = pipeline.multiplier
     if spec.variable and spec.fabric:
-        return fabric_latency(spec.b_width)
+        return fabric_latency(spec.b_width, pipeline.split_adders)
     if not spec.variable and pipeline.split_adders:
         return constant_multiply_latency(spec.constant)
     if not spec.variable or mapping == "generic" or mapping in PLAIN_MAPPINGS:
@@ -574,7 +586,8 @@ def build_product(m, spec, a, b=None, *, mapping, enable, behavioural=False, spl
         return constant_multiply(a, spec.constant), 0
     assert len(b) == spec.b_width, (name, len(b), spec)
     if spec.fabric:
-        return fabric_product(m, a, b, enable=enable, name=name), fabric_latency(len(b))
+        return (fabric_product(m, a, b, enable=enable, name=name, registered_rows=split_adders),
+                fabric_latency(len(b), split_adders))
     if mapping == "generic":
         return a * b, 0
     if mapping in PLAIN_MAPPINGS:

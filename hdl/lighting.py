@@ -38,7 +38,7 @@ _AXES = ("x", "y", "z")
 
 # Shared structure.
 
-def products(m, pipe, live, requests, pipeline, *, behavioural_dsp=False, name):
+def products(m, pipe, live, requests, pipeline, *, behavioural_dsp=False, name, settle=False):
     """Several multiplications side by side, then their register columns.
 
     Parameters
@@ -47,6 +47,10 @@ def products(m, pipe, live, requests, pipeline, *, behavioural_dsp=False, name):
         Values registered alongside, returned with the products added.
     requests : dict
         ``{key: (spec, a, b)}``: the record, the operands (``b`` None for a constant).
+    settle : bool
+        With ``pipeline.split_adders``, whose DSP products end in their high half's carry
+        chain, one column more that registers the products, for a consumer that starts with
+        a carry chain of its own.
 
     Returns
     -------
@@ -58,7 +62,8 @@ def products(m, pipe, live, requests, pipeline, *, behavioural_dsp=False, name):
                                 behavioural=behavioural_dsp, split_adders=pipeline.split_adders,
                                 name=spec.name)
              for key, (spec, a, b) in requests.items()}
-    columns = group_latency([spec for spec, _, _ in requests.values()], pipeline)
+    records = [spec for spec, _, _ in requests.values()]
+    columns = group_latency(records, pipeline)
     live = dict(live)
     for index in range(columns):
         for key, (value, latency) in built.items():
@@ -68,14 +73,17 @@ def products(m, pipe, live, requests, pipeline, *, behavioural_dsp=False, name):
     # The products that end in a register of their own on the last column.
     live.update({key: value for key, (value, latency) in built.items() if latency == columns})
     assert set(requests) <= set(live), sorted(set(requests) - set(live))
+    if group_latency(records, pipeline, settle=settle) > columns:
+        live = pipe.register(live, f"{name}_settled")
     return live
 
 
-def group_latency(specs, pipeline):
+def group_latency(specs, pipeline, *, settle=False):
     """The columns of :func:`products` for the records ``specs``: the slowest product's
     latency (a DSP multiplier's or a fabric product's ends in a register), at least one
-    column (for a combinational product)."""
-    return max(1, max(product_latency(spec, pipeline) for spec in specs))
+    column (for a combinational product), and one more to ``settle`` with split adders."""
+    columns = max(1, max(product_latency(spec, pipeline) for spec in specs))
+    return columns + bool(settle and pipeline.split_adders)
 
 
 def _magnitude(value):
@@ -117,8 +125,9 @@ def _specs(inventory):
 # The rsqrt.
 
 #: Index bits of the first level of a table built from LUTs (:func:`_logic_table`): one LUT4
-#: per output bit; every later level chooses among 8 by 3 bits.
-_TABLE_FIRST_BITS, _TABLE_LEVEL_BITS = 4, 3
+#: per output bit; every later level chooses among 4 by 2 bits, one LUT4 level and a PFUMX on
+#: ECP5 (among 8 took four LUT levels, 5.5 ns in nextpnr).
+_TABLE_FIRST_BITS, _TABLE_LEVEL_BITS = 4, 2
 
 
 def _table_levels(table_bits):
@@ -132,13 +141,14 @@ def _table_in_logic(pipeline):
 
 
 def rsqrt_latency(config, pipeline):
-    """Columns of :func:`rsqrt_datapath`: the reduction, the table (a block RAM's read and
-    its output register, or the levels of a table in LUTs), and per step three groups of
-    products, ``h`` and the new ``y``."""
+    """Columns of :func:`rsqrt_datapath`: the reduction's comparisons and its choice, the
+    table (a block RAM's read and its output register, or the levels of a table in LUTs), and
+    per step three groups of products, ``h`` and the new ``y``."""
     specs = _specs(config.multiplications())
-    columns = 1 + (_table_levels(config.table_bits) if _table_in_logic(pipeline) else 2)
+    columns = 2 + (_table_levels(config.table_bits) if _table_in_logic(pipeline) else 2)
     for step in range(len(config.steps)):
-        columns += sum(group_latency([specs[f"rsqrt{step}_{part}"]], pipeline)
+        columns += sum(group_latency([specs[f"rsqrt{step}_{part}"]], pipeline,
+                                     settle=part != "square")
                        for part in ("square", "m", "h")) + 2
     return columns
 
@@ -154,18 +164,37 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
     specs = _specs(config.multiplications())
     live = dict(live or {})
     frac = config.x.frac_bits
-    x = Mux(x < config.x_min_code, config.x_min_code, Mux(x > config.x_max_code,
-                                                           config.x_max_code, x))
+    # Range reduction: e the largest shift with 2 x >= 4**e, and m = x 4**-e, exact, of x
+    # clamped into range. The comparisons first, one column: the clamp's two carry chains,
+    # and the shifts' thresholds, powers of two, which are OR trees of x's high bits.
+    thresholds = {shift: frac + 2 * shift - 1 for shift in config.shifts[1:]}
     x = narrow(x, config.x.word_bits)
-    # Range reduction: e the largest shift with 2 x >= 4**e, and m = x 4**-e, exact.
+    flags = {"below": x < config.x_min_code, "over": x > config.x_max_code}
+    flags.update({f"above{index}": x[bit:].any()
+                  for index, bit in enumerate(thresholds.values())})
+    live = pipe.register({**live, "x": x, **flags}, "rsqrt_range")
+    x, below, over = live.pop("x"), live.pop("below"), live.pop("over")
+    above = [live.pop(f"above{index}") for index in range(len(thresholds))]
+
+    def reduced(code):
+        # (e, m) of a constant code, as the model reduces it.
+        e = config.shifts[0]
+        for shift, bit in thresholds.items():
+            if code >> bit:
+                e = shift
+        return e, code << (config.m_frac - frac - 2 * e)
+
     e_shape = shape_of(config.shift_format)
-    e = C(config.shift_min, e_shape)
     m_width = config.m_format.word_bits
+    e = C(config.shift_min, e_shape)
     m_value = narrow(x << (config.m_frac - frac - 2 * config.shift_min), m_width)
-    for shift in config.shifts[1:]:
-        above = x >= (1 << (frac + 2 * shift - 1))
-        e = Mux(above, C(shift, e_shape), e)
-        m_value = Mux(above, narrow(x << (config.m_frac - frac - 2 * shift), m_width), m_value)
+    for shift, flag in zip(thresholds, above):
+        e = Mux(flag, C(shift, e_shape), e)
+        m_value = Mux(flag, narrow(x << (config.m_frac - frac - 2 * shift), m_width), m_value)
+    for flag, code in ((over, config.x_max_code), (below, config.x_min_code)):
+        e_code, m_code = reduced(code)
+        e = Mux(flag, C(e_code, e_shape), e)
+        m_value = Mux(flag, C(m_code, m_width), m_value)
     live = pipe.register({**live, "e": e, "m": m_value}, "rsqrt_reduce")
     index_shift = config.m_frac + 1 - config.table_bits
     if index_shift:
@@ -192,19 +221,25 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
         m_t = _align(m, live["m"], config.m_frac, frac, 1 + frac, f"{name}_m")
         y2_t = _align(m, live.pop("y2"), 2 * y_frac, frac, 2 + frac, f"{name}_y2")
         live = products(m, pipe, live, {"p": (specs[f"{name}_m"], m_t, y2_t)}, pipeline,
-                        behavioural_dsp=behavioural_dsp, name=f"{name}_m")
+                        behavioural_dsp=behavioural_dsp, name=f"{name}_m", settle=True)
         product = live.pop("p")
         name_unused(m, product[:frac], f"{name}_p")
         # h = 1 - p is small: its proven bound gives its width.
         h_bits = config.h_bits[step]
-        h = (C(1 << frac, frac + 2) - product[frac:]).as_signed()
+        one = C(1 << frac, frac + 2)
+        h = (one - product[frac:]).as_signed()
         name_unused(m, h[h_bits - 1:] ^ h[-1].replicate(len(h) - h_bits + 1), f"{name}_h_top")
-        live = pipe.register({**live, "h": h[:h_bits].as_signed()}, f"{name}_h")
-        h_magnitude, h_negative = _magnitude(live.pop("h"))
+        # |h| and its sign registered: -h from the product by a carry chain of its own beside
+        # h's, and h's sign chooses, so that the DSP operand comes from a register.
+        minus_h = (product[frac:] - one).as_signed()
+        h_magnitude = Mux(h[-1], minus_h, h).as_unsigned()
         name_unused(m, h_magnitude[h_bits - 1:], f"{name}_h_magnitude")
-        live = products(m, pipe, {**live, "h_negative": h_negative},
-                        {"yh": (specs[f"{name}_h"], live["y"], h_magnitude[:h_bits - 1])},
-                        pipeline, behavioural_dsp=behavioural_dsp, name=f"{name}_yh")
+        live = pipe.register({**live, "h_magnitude": h_magnitude[:h_bits - 1],
+                              "h_negative": h[-1]}, f"{name}_h")
+        h_magnitude = live.pop("h_magnitude")
+        live = products(m, pipe, live, {"yh": (specs[f"{name}_h"], live["y"], h_magnitude)},
+                        pipeline, behavioural_dsp=behavioural_dsp, name=f"{name}_yh",
+                        settle=True)
         # y' = y + y h / 2, rounded to nearest at the step's bits.
         yh, negative = live.pop("yh"), live.pop("h_negative")
         base = (live.pop("y") << (frac + 1)) + (1 << y_frac)
@@ -220,7 +255,7 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
 def _logic_table(m, pipe, config, index, live):
     """The seed table in LUTs, pipelined: the first column holds, for every value of the
     index's high bits, the entry its low :data:`_TABLE_FIRST_BITS` bits choose (one LUT4 per
-    bit), and each later column chooses one of 8 by the next 3 high bits, until ``y`` is
+    bit), and each later column chooses one of 4 by the next 2 high bits, until ``y`` is
     left. Returns ``live`` with ``"y"`` added, after :func:`_table_levels` columns."""
     width = config.table_format.word_bits
     table = list(config.table)
@@ -253,7 +288,7 @@ def dot_latency(config):
     group = [specs[f"normal_square_{axis}"] for axis in _AXES]
     for light in range(config.lanes):
         group += [specs[f"dot_{v}{light}{axis}"] for v in "lh" for axis in _AXES]
-    return group_latency(group, config.pipeline) + 3
+    return group_latency(group, config.pipeline, settle=True) + 3
 
 
 def dots_datapath(m, pipe, config, inputs, vectors, *, behavioural_dsp=False, live=None):
@@ -276,7 +311,7 @@ def dots_datapath(m, pipe, config, inputs, vectors, *, behavioural_dsp=False, li
             requests[key] = (specs[f"dot_{vector}{axis}"], normal[axis][0], magnitude)
             signs[f"s_{vector}{axis}"] = negative ^ normal[axis][1]
     live = products(m, pipe, {**(live or {}), **signs}, requests, config.pipeline,
-                    behavioural_dsp=behavioural_dsp, name="dots")
+                    behavioural_dsp=behavioural_dsp, name="dots", settle=True)
     # The signs applied, then the three terms summed in two columns: one carry chain each.
     width = config.dot_format.word_bits
     x_width = config.x_format.word_bits
@@ -426,7 +461,8 @@ def lighting_latency(config):
     light enters come first; a free-running pipeline adds its output FIFO's
     :data:`~fxshade.hdl.stall.CREDIT_LATENCY`."""
     specs = _specs(config.multiplications())
-    scale = group_latency([specs["scale_l0"], specs["scale_h0"]], config.pipeline)
+    scale = group_latency([specs["scale_l0"], specs["scale_h0"]], config.pipeline,
+                          settle=True)
     issue = config.clocks_per_fragment if config.clocks_per_fragment > 1 else 0
     return (issue + dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 2 +
             scale + 1 + lobe_columns(config.lobe) + combine_latency(config) +
@@ -456,12 +492,17 @@ class _StageComponent(wiring.Component):
                             registered_stall=self._pipeline.registered_stall,
                             free_running=self._pipeline.free_running,
                             memory_attrs=memory_attributes(self._pipeline.multiplier, "ram"),
+                            delay_attrs=_delay_attributes(self._pipeline),
                             in_valid=self.input.valid, in_ready=self.input.ready,
                             out_valid=self.output.valid, out_ready=self.output.ready,
                             out_payload=self.output.payload)
         columns = stage_latency(pipe.columns, self._pipeline)
         assert columns == self.latency, (type(self).__name__, columns, self.latency)
         return m
+
+
+def _delay_attributes(pipeline):
+    return memory_attributes(pipeline.multiplier, "delay") or None
 
 
 def stage_latency(columns, pipeline):
@@ -553,6 +594,7 @@ class LightingUnit(_StageComponent):
                             free_running=pipeline.free_running,
                             accepted=accepted if pipeline.free_running else None,
                             memory_attrs=memory_attributes(pipeline.multiplier, "ram"),
+                            delay_attrs=_delay_attributes(pipeline),
                             in_valid=busy, in_ready=pipe_ready, out_valid=self.output.valid,
                             out_ready=self.output.ready, out_payload=self.output.payload)
         m.d.comb += issue_enable.eq(pipe.enable)
@@ -566,7 +608,7 @@ class LightingUnit(_StageComponent):
         vectors = [f"{v}{light}" for light in range(config.lanes) for v in "lh"]
         colours = {name: value for name, value in values.items()
                    if name.startswith(("ka", "kd", "ks", "la", "lc"))}
-        pipe.carry = {**colours, "n": values["n"]}
+        pipe.carry_in({**colours, "n": values["n"]})
         live = dots_datapath(m, pipe, config, values, vectors, behavioural_dsp=behavioural)
         y, e, live = rsqrt_datapath(m, pipe, config.rsqrt, live.pop("x"), config.pipeline,
                                     behavioural_dsp=behavioural, live=live)
@@ -598,7 +640,7 @@ class LightingUnit(_StageComponent):
                                          live["y"]) for vector in vectors}
         live.pop("y")
         live = products(m, pipe, live, requests, config.pipeline, behavioural_dsp=behavioural,
-                        name="scale")
+                        name="scale", settle=True)
         shift = magnitude_fmt.frac_bits + rsqrt.y_format.frac_bits - config.cos_frac
         cos_fmt = config.cos_format
         rounded = {}
@@ -623,18 +665,16 @@ class LightingUnit(_StageComponent):
         assert not live, sorted(live)
         # The lobes: lane 0 on the main pipe with the material and every lane's diffuse term
         # and gate carried; the other lanes on forks of it, in the same columns.
-        n = pipe.carry.pop("n")
+        n = pipe.carry_out("n")["n"]
         for light, lane in enumerate(lanes):
-            pipe.carry[f"diffuse{light}"] = lane["diffuse"]
-            pipe.carry[f"gate{light}"] = lane["gate"]
+            pipe.carry_in({f"diffuse{light}": lane["diffuse"], f"gate{light}": lane["gate"]})
         forks = [pipe] + [pipe.fork() for _ in lanes[1:]]
         specular = []
         for light, (lane, lane_pipe) in enumerate(zip(lanes, forks)):
             specular.append(lobe_datapath(m, lane_pipe, config.lobe, cos=lane["cos"], n=n,
                                           behavioural_dsp=behavioural, prefix=f"lobe{light}_"))
         pipe.join(forks[1:])
-        carried = pipe.carry
-        pipe.carry = {}
+        carried = pipe.carry_out()
         diffuse = [carried.pop(f"diffuse{light}") for light in range(config.lanes)]
         gated = [Mux(carried.pop(f"gate{light}"), s, 0) for light, s in enumerate(specular)]
         out, rest = combine_datapath(m, pipe, config, carried, diffuse, gated)

@@ -161,20 +161,26 @@ MULTIPLIER_MAPPINGS = ("generic", "ecp5", "ice40", "xilinx")
 #: The mappings whose Verilog is plain (inferred products): simulatable without vendor models.
 PLAIN_MAPPINGS = ("generic", "ice40", "xilinx")
 
-#: Yosys's ``ram_style`` and ``rom_style`` for the memories the RTL builds, by multiplier
-#: mapping (which names a family; ``generic`` leaves the choice to synthesis). ECP5's block RAM
-#: takes 5.6 to 5.8 ns from the clock to its output without its output register, which Yosys
-#: does not infer: on ECP5 the output FIFO of a free-running pipeline is LUT RAM and the rsqrt's
-#: seed table is LUT logic.
-MEMORY_STYLES = {"ecp5": {"ram": "distributed", "rom": "logic"},
+#: The memory styles the RTL asks for, by multiplier mapping (which names a family; ``generic``
+#: leaves the choice to synthesis) and kind: ``ram`` the output FIFO of a free-running pipeline,
+#: ``rom`` the rsqrt's seed table, ``delay`` the long delay lines of a pipeline's carried values
+#: (:class:`fxshade.hdl.pipe.Pipe`). ECP5's block RAM takes 5.6 to 5.8 ns from the clock to its
+#: output without its output register, which Yosys does not infer: on ECP5 the FIFO and the
+#: delay lines are LUT RAM and the seed table is LUT logic. Elsewhere the delay lines are
+#: register chains (which Yosys maps to shift-register LUTs on xc7).
+MEMORY_STYLES = {"ecp5": {"ram": "distributed", "rom": "logic", "delay": "distributed"},
                  "xilinx": {"ram": "distributed"}}
+
+#: The Yosys attribute of each kind of memory.
+_STYLE_ATTRIBUTES = {"ram": "ram_style", "rom": "rom_style", "delay": "ram_style"}
 
 
 def memory_attributes(mapping, kind):
-    """The attributes of a memory of ``kind`` (``"ram"`` or ``"rom"``) for the multiplier
-    ``mapping``: ``{"ram_style": ...}``, ``{"rom_style": ...}`` or nothing."""
+    """The attributes of a memory of ``kind`` (``"ram"``, ``"rom"`` or ``"delay"``) for the
+    multiplier ``mapping``: ``{"ram_style": ...}``, ``{"rom_style": ...}``, or nothing (for
+    ``"delay"``: no delay lines, register chains)."""
     style = MEMORY_STYLES.get(mapping, {}).get(kind)
-    return {} if style is None else {f"{kind}_style": style}
+    return {} if style is None else {_STYLE_ATTRIBUTES[kind]: style}
 
 
 #: The mappings :class:`fxshade.hdl.dsp.Multiplier` builds: generic, and those that instantiate
