@@ -37,8 +37,9 @@ __all__ = ["registered_enable", "skid_output", "stall_latency", "credit_capacity
 #: into its storage, the read of its banks, the choice of a bank and its output register.
 CREDIT_LATENCY = 4
 
-#: Entries of the output queue of :func:`credit_output`: its head and the reads in flight.
-QUEUE_ENTRIES = 3
+#: Entries of the output queue of :func:`credit_output`: its head, the reads in flight, and one
+#: for the head that may be taken on the clock a read is issued.
+QUEUE_ENTRIES = 4
 
 #: Entries of a bank of the FIFO's storage: ECP5's LUT RAM (DPR16X4), so that a bank's read is
 #: one LUT RAM and no multiplexer.
@@ -193,11 +194,13 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
         lands = arriving_valid & first_empty
         m.d.sync += [entries[index].eq(Mux(lands, arriving, kept[index])),
                      entry_valid[index].eq(held[index] | lands)]
-    # Issue a read only if the queue, after this clock, has room for it and for every read in
-    # flight, since a read arrives two clocks after it is issued.
-    occupied = sum(entry_valid[1:], entry_valid[0].as_unsigned()) - taken + read_valid + \
-        arriving_valid
-    m.d.comb += issue.eq(stored & (occupied < QUEUE_ENTRIES))
+    # Issue a read only if the queue has room for it and for the reads in flight, the head
+    # counted as staying. The entries are filled from the head (their valid bits are a
+    # thermometer code), so this is logic of registers alone: no sum, no ``ready``.
+    either, both = read_valid | arriving_valid, read_valid & arriving_valid
+    full = entry_valid[-1] | (entry_valid[-2] & either) | (entry_valid[-3] & both)
+    m.d.comb += issue.eq(stored & ~full)
+
     # The counter takes the acceptances and deliveries of the clock before, registered, so
     # that neither the input's valid nor the output's ready reaches its carry chain. It
     # starts at one: it is one more than the samples in flight a clock ago, so that its top

@@ -130,7 +130,7 @@ def test_free_running_datapath_has_no_clock_enable(unit):
     pipeline's datapath registers all do, so the check can fail."""
     enabled, flops = _enabled_registers(unit)
     assert enabled and all(_in_fifo(name) for name in enabled), sorted(enabled)[:10]
-    assert len(enabled) < 8 and flops > 2 * len(enabled)
+    assert len(enabled) < 12 and flops > 2 * len(enabled)
     stalled = type(unit)(unit.config.replace(pipeline=Pipeline()))
     enabled, _ = _enabled_registers(stalled)
     assert not all(_in_fifo(name) for name in enabled)
@@ -200,3 +200,15 @@ def test_the_verilog_keeps_the_memory_styles_and_no_other_attribute():
     assert not re.search(r"reg\s*\[[^\]]*\]\s*\S+\s+\[\d+:\d+\]\s*;", text)  # no memory
     for unit in (Lobe(), Light(), Lobe(LOBES["small"])):
         assert "(*" not in verilog(unit)[0]
+
+
+@pytest.mark.parametrize("gaps, backpressure", [(0.0, 0.0), (0.3, 0.6)])
+def test_free_running_rsqrt_stage_keeps_the_stream_contract(gaps, backpressure):
+    """A stage takes the pipeline options as the units do: free-running, split adders and
+    DSP blocks, and its latency counts the FIFO and the split adders' columns."""
+    from fxshade.hdl.lighting_units import Rsqrt
+    unit = Rsqrt(multiplier="ecp5", split_adders=True, free_running=True)
+    stalled = Rsqrt(multiplier="ecp5")
+    assert unit.latency > stalled.latency + CREDIT_LATENCY
+    inputs = unit.random_inputs(60, seed=4)
+    check_free_running(unit, inputs, gaps, backpressure, seed=2)
