@@ -99,16 +99,20 @@ class Light(_NoExhaustive, Unit):
 
 
 class _StageOptions:
-    """The multiplier mapping and the stall of a stage whose configuration has no pipeline."""
+    """The pipeline options of a stage whose configuration has no pipeline: the multiplier
+    mapping, the stall (registered or none) and split adders, as the fields of
+    :class:`~fxshade.model.config.Pipeline` of the same names."""
 
-    def __init__(self, config=None, *, multiplier="generic", registered_stall=False):
+    def __init__(self, config=None, *, multiplier="generic", registered_stall=False,
+                 split_adders=False, free_running=False):
         super().__init__(config)
         check_mapping_options(multiplier, registered_stall)
-        self._pipeline = Pipeline(multiplier=multiplier, registered_stall=registered_stall)
+        self._pipeline = Pipeline(multiplier=multiplier, registered_stall=registered_stall,
+                                  split_adders=split_adders, free_running=free_running)
 
     def options(self):
-        return {"multiplier": self._pipeline.multiplier,
-                "registered_stall": self._pipeline.registered_stall}
+        return {name: getattr(self._pipeline, name)
+                for name in ("multiplier", "registered_stall", "split_adders", "free_running")}
 
     @property
     def simulatable(self):

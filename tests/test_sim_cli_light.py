@@ -136,3 +136,14 @@ def test_cosim_of_multiplexed_lights_passes_in_verilator(capsys, tmp_path):
     sidecar = json.loads((tmp_path / "light.json").read_text())
     assert sidecar["samples_per_clock"] == 1 / 3
     assert sidecar["config"]["light_mode"] == "multiplexed"
+
+
+def test_stage_flags_reach_the_rsqrt_stage(capsys, tmp_path):
+    """The pipeline flags build the stage they name: its sidecar records them all."""
+    out = tmp_path / "rsqrt.v"
+    status, _, err = _run(capsys, "verilog", "--design", "rsqrt", "--multiplier", "ecp5",
+                          "--split-adders", "--free-running", "-o", str(out))
+    assert status == 0, err
+    options = json.loads(out.with_suffix(".json").read_text())["options"]
+    assert options == {"multiplier": "ecp5", "registered_stall": False, "split_adders": True,
+                       "free_running": True}

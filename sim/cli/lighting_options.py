@@ -104,4 +104,5 @@ def lighting_unit_from_args(args, design):
         return Combine(config)
     pipeline = config.pipeline
     return Rsqrt(config.rsqrt, multiplier=pipeline.multiplier,
-                 registered_stall=pipeline.registered_stall)
+                 registered_stall=pipeline.registered_stall,
+                 split_adders=pipeline.split_adders, free_running=pipeline.free_running)
