@@ -169,7 +169,14 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
     # and the shifts' thresholds, powers of two, which are OR trees of x's high bits.
     thresholds = {shift: frac + 2 * shift - 1 for shift in config.shifts[1:]}
     x = narrow(x, config.x.word_bits)
-    flags = {"below": x < config.x_min_code, "over": x > config.x_max_code}
+    # The clamp's comparisons as the borrows of subtractions, one carry chain each (Yosys
+    # makes a comparison with a constant a LUT tree, four levels deep for 32 bits).
+    wide = Cat(x, C(0, 1))
+    flags = {}
+    for flag, difference in (("below", wide - config.x_min_code),
+                             ("over", C(config.x_max_code, len(wide)) - wide)):
+        name_unused(m, difference[:-1], f"rsqrt_{flag}_difference")
+        flags[flag] = difference[-1]
     flags.update({f"above{index}": x[bit:].any()
                   for index, bit in enumerate(thresholds.values())})
     live = pipe.register({**live, "x": x, **flags}, "rsqrt_range")

@@ -37,8 +37,8 @@ __all__ = ["registered_enable", "skid_output", "stall_latency", "credit_capacity
 #: into its storage, the read of its banks, the choice of a bank and its output register.
 CREDIT_LATENCY = 4
 
-#: Entries of the output queue of :func:`credit_output`: its head, the reads in flight, and one
-#: for the head that may be taken on the clock a read is issued.
+#: Entries of the queue before the head of :func:`credit_output`, a power of two: a read
+#: reserves one from its issue until the head loads it, two clocks at least.
 QUEUE_ENTRIES = 4
 
 #: Entries of a bank of the FIFO's storage: ECP5's LUT RAM (DPR16X4), so that a bank's read is
@@ -111,12 +111,12 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     acceptances and deliveries: the output's ``ready`` and the input's ``valid`` reach no
     clock enable, no ``ready`` of the input and no carry chain in the same cycle.
 
-    The output is a register, the head of a queue of :data:`QUEUE_ENTRIES`: a sample is
-    written into the storage (banks of :data:`BANK_DEPTH` entries) on one edge, every bank is
-    read into a register of its own on the next, the bank holding it is chosen into a register
-    on the one after, and it goes into the queue on the next, :data:`CREDIT_LATENCY` edges in
-    all: no path reads a bank and chooses between banks, or chooses between banks and between
-    the queue's entries. Synthesis may fold the read address's register into the read and
+    The output is a register, the head of a queue of :data:`QUEUE_ENTRIES` registers: a sample
+    is written into the storage (banks of :data:`BANK_DEPTH` entries) on one edge, every bank
+    is read into a register of its own on the next, the bank holding it is chosen into an
+    entry of the queue on the one after, and the head takes it on the next,
+    :data:`CREDIT_LATENCY` edges in all: no path reads a bank and chooses between banks, and
+    the output's ``ready`` reaches only the head's enable and valid bit. Synthesis may fold the read address's register into the read and
     take a block RAM, whose output is slow (5.8 ns on ECP5): ``memory_attrs`` says where it
     must not. The stream's rules hold: the head holds its valid bit and payload until taken.
 
@@ -174,32 +174,35 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     m.d.sync += read_valid.eq(issue)
     if banks > 1:
         m.d.sync += read_bank.eq(consume[low:bits - 1])
-    # The bank chosen, into a register of its own: the sample arriving at the queue.
-    arriving = Signal(width, name=f"{name}_arriving", reset_less=True)
-    arriving_valid = Signal(name=f"{name}_arriving_valid")
-    m.d.sync += [arriving.eq(select(read_data, read_bank)), arriving_valid.eq(read_valid)]
-    # The output queue, entry 0 its head (the output): on a clock where the head is taken,
-    # every entry moves down one; the arriving sample goes into the first entry left empty.
+    # The queue: the chosen bank is written into one of QUEUE_ENTRIES registers, and the head
+    # (the output) loads the oldest of them whenever it is empty or taken. A read reserves an
+    # entry when it is issued, until the head loads it; the three counters, modulo twice the
+    # entries (a wrap bit above the index), say which entries are written and reserved, so that
+    # whether to issue is logic of registers alone (no sum, no ``ready``) and ``ready`` reaches
+    # only the head's enable.
+    slot_bits = QUEUE_ENTRIES.bit_length()
+    issued = Signal(slot_bits, name=f"{name}_issued")
+    written = Signal(slot_bits, name=f"{name}_written")
+    loaded = Signal(slot_bits, name=f"{name}_loaded")
     entries = [Signal(width, name=f"{name}_queue{index}", reset_less=True)
                for index in range(QUEUE_ENTRIES)]
-    entry_valid = [Signal(name=f"{name}_queue{index}_valid") for index in range(QUEUE_ENTRIES)]
-    taken = entry_valid[0] & out_ready
-    held = [Mux(taken, entry_valid[index + 1], entry_valid[index])
-            for index in range(QUEUE_ENTRIES - 1)] + [entry_valid[-1] & ~taken]
-    kept = [Mux(taken, entries[index + 1], entries[index])
-            for index in range(QUEUE_ENTRIES - 1)] + [entries[-1]]
-    for index in range(QUEUE_ENTRIES):
-        # The entries are filled from the head: the first empty one after the move.
-        first_empty = ~held[index] & (held[index - 1] if index else 1)
-        lands = arriving_valid & first_empty
-        m.d.sync += [entries[index].eq(Mux(lands, arriving, kept[index])),
-                     entry_valid[index].eq(held[index] | lands)]
-    # Issue a read only if the queue has room for it and for the reads in flight, the head
-    # counted as staying. The entries are filled from the head (their valid bits are a
-    # thermometer code), so this is logic of registers alone: no sum, no ``ready``.
-    either, both = read_valid | arriving_valid, read_valid & arriving_valid
-    full = entry_valid[-1] | (entry_valid[-2] & either) | (entry_valid[-3] & both)
+    arriving = select(read_data, read_bank)
+    with m.If(read_valid):
+        for index, entry in enumerate(entries):
+            with m.If(written[:-1] == index):
+                m.d.sync += entry.eq(arriving)
+        m.d.sync += written.eq(written + 1)
+    full = (issued[:-1] == loaded[:-1]) & (issued[-1] != loaded[-1])
     m.d.comb += issue.eq(stored & ~full)
+    with m.If(issue):
+        m.d.sync += issued.eq(issued + 1)
+    head = Signal(width, name=f"{name}_head", reset_less=True)
+    head_valid = Signal(name=f"{name}_head_valid")
+    taken = head_valid & out_ready
+    load = (written != loaded) & (~head_valid | out_ready)
+    with m.If(load):
+        m.d.sync += [head.eq(select(entries, loaded[:-1])), loaded.eq(loaded + 1)]
+    m.d.sync += head_valid.eq(load | (head_valid & ~out_ready))
 
     # The counter takes the acceptances and deliveries of the clock before, registered, so
     # that neither the input's valid nor the output's ready reaches its carry chain. It
@@ -213,5 +216,4 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     change = Mux(accepted_late, Mux(delivered_late, 0, 1),
                  Mux(delivered_late, (1 << len(pending)) - 1, 0))
     m.d.sync += pending.eq((pending + change)[:len(pending)])
-    m.d.comb += [room.eq(~pending[-1]), out_valid.eq(entry_valid[0]),
-                 out_payload.eq(entries[0])]
+    m.d.comb += [room.eq(~pending[-1]), out_valid.eq(head_valid), out_payload.eq(head)]

@@ -130,7 +130,7 @@ def test_free_running_datapath_has_no_clock_enable(unit):
     pipeline's datapath registers all do, so the check can fail."""
     enabled, flops = _enabled_registers(unit)
     assert enabled and all(_in_fifo(name) for name in enabled), sorted(enabled)[:10]
-    assert len(enabled) < 12 and flops > 2 * len(enabled)
+    assert len(enabled) < 20 and flops > 2 * len(enabled)
     stalled = type(unit)(unit.config.replace(pipeline=Pipeline()))
     enabled, _ = _enabled_registers(stalled)
     assert not all(_in_fifo(name) for name in enabled)
