@@ -144,13 +144,12 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     depth = min(capacity, BANK_DEPTH)
     banks = capacity // depth
     low = depth.bit_length() - 1  # address bits within a bank
-    bits = capacity.bit_length()  # one more than the address: full and empty differ
+    bits = capacity.bit_length() - 1  # the address
     produce = Signal(bits, name=f"{name}_produce")
     consume = Signal(bits, name=f"{name}_consume")
-    stored = produce != consume
     # The read in two steps, so that no path has a bank's read and the choice between banks:
     # every bank is read at the low bits of consume into a register of its own (stage 1),
-    # then the bank that consume's high bits named goes into the two-entry output queue.
+    # then the bank that consume's high bits named goes into an entry of the output queue.
     issue = Signal(name=f"{name}_issue")
     read_valid = Signal(name=f"{name}_read_valid")
     read_bank = Signal(range(banks), name=f"{name}_read_bank")
@@ -161,7 +160,7 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
         m.submodules[f"{name}_fifo{bank}"] = storage
         write = storage.write_port()
         read = storage.read_port(domain="comb")
-        selected = produce[low:bits - 1] == bank if banks > 1 else 1
+        selected = produce[low:] == bank if banks > 1 else 1
         m.d.comb += [write.addr.eq(produce[:low]), write.data.eq(payload),
                      write.en.eq(valid & selected), read.addr.eq(consume[:low])]
         data = Signal(width, name=f"{name}_read{bank}", reset_less=True)
@@ -173,13 +172,12 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
         m.d.sync += consume.eq(consume + 1)
     m.d.sync += read_valid.eq(issue)
     if banks > 1:
-        m.d.sync += read_bank.eq(consume[low:bits - 1])
+        m.d.sync += read_bank.eq(consume[low:])
     # The queue: the chosen bank is written into one of QUEUE_ENTRIES registers, and the head
     # (the output) loads the oldest of them whenever it is empty or taken. A read reserves an
-    # entry when it is issued, until the head loads it; the three counters, modulo twice the
-    # entries (a wrap bit above the index), say which entries are written and reserved, so that
-    # whether to issue is logic of registers alone (no sum, no ``ready``) and ``ready`` reaches
-    # only the head's enable.
+    # entry when it is issued, until the head loads it; three counters, modulo twice the
+    # entries (a wrap bit above the index), say which entries are written and reserved, and
+    # ``ready`` reaches only the head's enable.
     slot_bits = QUEUE_ENTRIES.bit_length()
     issued = Signal(slot_bits, name=f"{name}_issued")
     written = Signal(slot_bits, name=f"{name}_written")
@@ -192,8 +190,20 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
             with m.If(written[:-1] == index):
                 m.d.sync += entry.eq(arriving)
         m.d.sync += written.eq(written + 1)
-    full = (issued[:-1] == loaded[:-1]) & (issued[-1] != loaded[-1])
-    m.d.comb += issue.eq(stored & ~full)
+    # Issue is one LUT of two registers. Whether a sample is stored and not yet read is a
+    # register, kept from the cases of the unread count's next value. Crowded: at least all
+    # entries but one were reserved a clock before; with at most one issue since, one more
+    # still fits.
+    unread = Signal(range(capacity + 1), name=f"{name}_unread")
+    any_unread = Signal(name=f"{name}_any_unread")
+    m.d.sync += [
+        unread.eq((unread + Mux(valid, Mux(issue, 0, 1),
+                                Mux(issue, (1 << len(unread)) - 1, 0)))[:len(unread)]),
+        any_unread.eq(Mux(valid & ~issue, 1, Mux(~valid & issue, unread != 1, any_unread))),
+    ]
+    crowded = Signal(name=f"{name}_crowded")
+    m.d.sync += crowded.eq((issued - loaded)[:slot_bits] >= QUEUE_ENTRIES - 1)
+    m.d.comb += issue.eq(any_unread & ~crowded)
     with m.If(issue):
         m.d.sync += issued.eq(issued + 1)
     head = Signal(width, name=f"{name}_head", reset_less=True)
