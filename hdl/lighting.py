@@ -15,7 +15,7 @@ colour products are fabric rows on every target. The pipeline must have
 ``registers="every"``: a register column follows every group of products.
 """
 
-from amaranth.hdl import C, Cat, Module, Mux, Signal, unsigned
+from amaranth.hdl import C, Cat, Instance, Module, Mux, Signal, unsigned
 from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -207,7 +207,8 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
     if index_shift:
         name_unused(m, live["m"][:index_shift], "rsqrt_index")
     if _table_in_logic(pipeline):
-        live = _logic_table(m, pipe, config, live["m"][index_shift:], live)
+        live = _logic_table(m, pipe, config, live["m"][index_shift:], live,
+                            lut4=not behavioural_dsp)
     else:
         # The seed table: a ROM whose read register is the next column's.
         rom = memory.Memory(shape=unsigned(config.table_format.word_bits),
@@ -259,17 +260,25 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
     return live.pop("y"), live.pop("e"), live
 
 
-def _logic_table(m, pipe, config, index, live):
+def _logic_table(m, pipe, config, index, live, *, lut4=False):
     """The seed table in LUTs, pipelined: the first column holds, for every value of the
     index's high bits, the entry its low :data:`_TABLE_FIRST_BITS` bits choose (one LUT4 per
     bit), and each later column chooses one of 4 by the next 2 high bits, until ``y`` is
-    left. Returns ``live`` with ``"y"`` added, after :func:`_table_levels` columns."""
+    left. Returns ``live`` with ``"y"`` added, after :func:`_table_levels` columns.
+
+    With ``lut4`` the first column's bits are ECP5 ``LUT4`` instances: synthesis otherwise
+    shares logic between the rows' functions of the same four bits, three or four LUTs deep.
+    """
     width = config.table_format.word_bits
     table = list(config.table)
     first = min(_TABLE_FIRST_BITS, config.table_bits)
     low, high = index[:first], index[first:]
-    rows = [select([C(value, width) for value in table[start:start + (1 << first)]], low)
-            for start in range(0, len(table), 1 << first)]
+    if lut4 and first == 4:
+        rows = [_lut4_row(m, table[start:start + 16], low, width, f"rsqrt_seed_row{start >> 4}")
+                for start in range(0, len(table), 16)]
+    else:
+        rows = [select([C(value, width) for value in table[start:start + (1 << first)]], low)
+                for start in range(0, len(table), 1 << first)]
     level = 0
     while True:
         columns = {f"t{i}": row for i, row in enumerate(rows)}
@@ -285,6 +294,21 @@ def _logic_table(m, pipe, config, index, live):
         rows = [select(rows[start:start + (1 << bits)], choice)
                 for start in range(0, len(rows), 1 << bits)]
         level += 1
+
+
+def _lut4_row(m, entries, index, width, name):
+    """``entries[index]`` for a 4-bit ``index``: one ECP5 ``LUT4`` per bit that is not the
+    same in every entry, whose ``INIT`` bit ``{D, C, B, A}`` is that bit of the entry."""
+    row = Signal(width, name=name)
+    for bit in range(width):
+        init = sum(((entry >> bit) & 1) << position for position, entry in enumerate(entries))
+        if init in (0, 0xFFFF):
+            m.d.comb += row[bit].eq(init & 1)
+            continue
+        m.submodules[f"{name}_bit{bit}"] = Instance(
+            "LUT4", p_INIT=C(init, 16), i_A=index[0], i_B=index[1], i_C=index[2],
+            i_D=index[3], o_Z=row[bit])
+    return row
 
 
 # The dot products.

@@ -147,3 +147,13 @@ def test_stage_flags_reach_the_rsqrt_stage(capsys, tmp_path):
     options = json.loads(out.with_suffix(".json").read_text())["options"]
     assert options == {"multiplier": "ecp5", "registered_stall": False, "split_adders": True,
                        "free_running": True}
+
+
+def test_cosim_of_the_ecp5_rsqrt_stage_passes_in_verilator(capsys):
+    """The ECP5 stage instantiates LUT4s (the seed table's first column) and MULT18X18Ds; both
+    simulate through their behavioural models, bit-exact under gaps and backpressure."""
+    status, out, err = _run(capsys, "cosim", "--design", "rsqrt", "--multiplier", "ecp5",
+                            "--split-adders", "--free-running", "--count", "20000",
+                            "--backpressure", "0.2", "--gaps", "0.1")
+    assert status == 0, err
+    assert "0 mismatches" in out and "PASS" in out

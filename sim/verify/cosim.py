@@ -110,7 +110,7 @@ _HARNESS = Path(__file__).with_name("cosim_harness.cpp")
 MODELS_DIR = Path(__file__).with_name("models")
 
 #: Vendor primitives that have a simulation model, and its file in :data:`MODELS_DIR`.
-SIMULATION_MODELS = {"MULT18X18D": "MULT18X18D.v"}
+SIMULATION_MODELS = {"LUT4": "LUT4.v", "MULT18X18D": "MULT18X18D.v"}
 
 # Verilator encodes a double underscore in a C++ member name: such ports would not be found.
 _PORT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9]*(?:_[A-Za-z0-9]+)*_?")
