@@ -6,9 +6,9 @@ Amaranth expressions between calls of :meth:`Pipe.register`; values that a later
 but this one does not touch are carried (:meth:`Pipe.carry_in`, :meth:`Pipe.carry_out`), so
 that a stage can be written once and used alone (a unit of its own) or inside a larger unit
 (the lighting unit carries the material past the lobe). A carried value is delayed by a
-register chain, or where the target has LUT RAM and the delay is long, by a delay line in it. :func:`build_stream` wraps a datapath in the stream handshake, with
-the global stall either combinational or a register, or with no stall and an output FIFO
-(:mod:`fxshade.hdl.stall`).
+register chain, or where the target has LUT RAM and the delay is long, by a delay line in it.
+:func:`build_stream` wraps a datapath in the stream handshake, with the global stall either
+combinational or a register, or with no stall and an output FIFO (:mod:`fxshade.hdl.stall`).
 """
 
 from amaranth.hdl import C, Cat, Signal, unsigned

@@ -116,9 +116,10 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     is read into a register of its own on the next, the bank holding it is chosen into an
     entry of the queue on the one after, and the head takes it on the next,
     :data:`CREDIT_LATENCY` edges in all: no path reads a bank and chooses between banks, and
-    the output's ``ready`` reaches only the head's enable and valid bit. Synthesis may fold the read address's register into the read and
-    take a block RAM, whose output is slow (5.8 ns on ECP5): ``memory_attrs`` says where it
-    must not. The stream's rules hold: the head holds its valid bit and payload until taken.
+    the output's ``ready`` reaches only the head's enable and valid bit. Synthesis may fold the
+    read address's register into the read and take a block RAM, whose output is slow (5.8 ns
+    on ECP5): ``memory_attrs`` says where it must not. The stream's rules hold: the head holds
+    its valid bit and payload until taken.
 
     Parameters
     ----------

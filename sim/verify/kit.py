@@ -3,10 +3,11 @@ behavioural models of the vendor primitives it instantiates, and its FuseSoC cor
 
 :func:`kit_files` builds the files of ``fxshade verilog --testbench --fusesoc`` from any
 unit and its sidecar; :func:`write_kit` writes them next to the unit's Verilog. A unit built
-with vendor DSP primitives (``multiplier="ecp5"``: ``MULT18X18D``) gets their behavioural
-models (:func:`fxshade.sim.verify.cosim.simulation_models`) as files of the kit, so that the
-bench simulates; the core's ``lint`` and ``sim`` targets compile them, its ``default`` target
-(the RTL for a synthesis flow, whose vendor library has the primitives) does not.
+with vendor primitives (``multiplier="ecp5"``: ``MULT18X18D``, and ``LUT4`` in the lighting
+unit) gets their behavioural models (:func:`fxshade.sim.verify.cosim.simulation_models`) as
+files of the kit, so that the bench simulates; the core's ``lint`` and ``sim`` targets compile
+them, its ``default`` target (the RTL for a synthesis flow, whose vendor library has the
+primitives) does not.
 """
 
 import os
@@ -68,8 +69,8 @@ def kit_files(unit, sidecar, verilog_name, *, verilog_text=None, testbench=True,
     -------
     dict of str to str
         In order: the bench and its hex files (with ``testbench``), the primitives' models
-        (``MULT18X18D.v``; with ``testbench`` or ``fusesoc``, for a unit that instantiates
-        them), the core (with ``fusesoc``).
+        (``LUT4.v``, ``MULT18X18D.v``; with ``testbench`` or ``fusesoc``, for a unit that
+        instantiates them), the core (with ``fusesoc``).
 
     Raises
     ------
