@@ -232,18 +232,31 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
                         behavioural_dsp=behavioural_dsp, name=f"{name}_m", settle=True)
         product = live.pop("p")
         name_unused(m, product[:frac], f"{name}_p")
-        # h = 1 - p is small: its proven bound gives its width.
+        # h = 1 - p is small: its proven bound gives its width, so it is exact modulo
+        # 2**h_bits, and so is -h: both from the product's low h_bits bits, each by a carry
+        # chain of its own, and h's sign chooses |h|, registered with the sign, so that the
+        # DSP operand comes from a register.
         h_bits = config.h_bits[step]
-        one = C(1 << frac, frac + 2)
-        h = (one - product[frac:]).as_signed()
-        name_unused(m, h[h_bits - 1:] ^ h[-1].replicate(len(h) - h_bits + 1), f"{name}_h_top")
-        # |h| and its sign registered: -h from the product by a carry chain of its own beside
-        # h's, and h's sign chooses, so that the DSP operand comes from a register.
-        minus_h = (product[frac:] - one).as_signed()
-        h_magnitude = Mux(h[-1], minus_h, h).as_unsigned()
+        low = product[frac:frac + h_bits]
+        if len(product) > frac + h_bits:
+            name_unused(m, product[frac + h_bits:], f"{name}_p_high")
+        one = (1 << frac) % (1 << h_bits)
+        if one:
+            h_wide, minus_h_wide = C(one, h_bits) - low, low - C(one, h_bits)
+            name_unused(m, Cat(h_wide[h_bits:], minus_h_wide[h_bits:]), f"{name}_h_wrap")
+            h, minus_h = h_wide[:h_bits], minus_h_wide[:h_bits]
+            h_negative = h[-1]
+        else:
+            # 1 is 0 modulo 2**h_bits: -h is the low bits themselves, and h < 0 where they
+            # are positive (h = 0 takes either sign).
+            h_wide = -low.as_signed()
+            h, minus_h = h_wide[:h_bits], low
+            name_unused(m, h_wide[h_bits:], f"{name}_h_wrap")
+            h_negative = ~low[-1]
+        h_magnitude = Mux(h_negative, minus_h, h)
         name_unused(m, h_magnitude[h_bits - 1:], f"{name}_h_magnitude")
         live = pipe.register({**live, "h_magnitude": h_magnitude[:h_bits - 1],
-                              "h_negative": h[-1]}, f"{name}_h")
+                              "h_negative": h_negative}, f"{name}_h")
         h_magnitude = live.pop("h_magnitude")
         live = products(m, pipe, live, {"yh": (specs[f"{name}_h"], live["y"], h_magnitude)},
                         pipeline, behavioural_dsp=behavioural_dsp, name=f"{name}_yh",

@@ -70,9 +70,14 @@ def test_stages_are_bit_exact(unit):
     _check_stream(unit, inputs)
 
 
-def test_rsqrt_stage_over_every_code_of_a_small_format():
+@pytest.mark.parametrize("table_bits, table_frac, steps", [(4, 6, (10,)), (2, 4, (4,))])
+def test_rsqrt_stage_over_every_code_of_a_small_format(table_bits, table_frac, steps):
+    """Both forms of ``h``: with the step's ``1`` zero modulo ``2**h_bits`` (h is the negated
+    low bits of the product) and not (a coarse table, h near 1)."""
     config = RsqrtConfig(x=RsqrtConfig().x.__class__(False, 12, 10), x_min=0.25, x_max=1.0,
-                         table_bits=4, table_frac=6, steps=(10,))
+                         table_bits=table_bits, table_frac=table_frac, steps=steps)
+    ones = [(1 << frac) % (1 << bits) for frac, bits in zip(config.steps, config.h_bits)]
+    assert (ones[0] == 0) == (table_bits == 4)
     unit = Rsqrt(config)
     inputs = next(unit.exhaustive_blocks())
     assert len(inputs["x"]) == unit.exhaustive_count == config.x_max_code - config.x_min_code + 1
