@@ -460,10 +460,14 @@ def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
     magic, shift = config.divide_constants
     spec = specs["divide"]
     divided = {}
+    # Only B < C**2 leaves unsaturated, so only its low bits enter the division: a quotient
+    # of the bits above is never used, and the carry chains are that much shorter.
+    kept = min(spec.a_width, (c_max * c_max - 1).bit_length())
     for c in CHANNELS:
         b = live.pop(f"b{c}")
-        quotient, _ = build_product(m, spec, b[:spec.a_width], mapping=pipeline.multiplier,
-                                    enable=pipe.enable, name="divide")
+        quotient, _ = build_product(m, spec, narrow(b[:kept], spec.a_width),
+                                    mapping=pipeline.multiplier, enable=pipe.enable,
+                                    name="divide")
         name_unused(m, quotient[:shift], f"divide_{c}")
         divided[f"q{c}"] = narrow(quotient[shift:], config.colour_bits)
         divided[f"sat{c}"] = b >= c_max * c_max

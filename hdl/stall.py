@@ -192,16 +192,17 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
                 m.d.sync += entry.eq(arriving)
         m.d.sync += written.eq(written + 1)
     # Issue is one LUT of two registers. Whether a sample is stored and not yet read is a
-    # register, kept from the cases of the unread count's next value. Crowded: at least all
-    # entries but one were reserved a clock before; with at most one issue since, one more
-    # still fits.
-    unread = Signal(range(capacity + 1), name=f"{name}_unread")
+    # register, kept from the cases of the next clock's count: one more stored and none read,
+    # one read and none stored (then some are left if exactly one was not), or neither or
+    # both. consume + 1 is a register of its own, so that the issue reaches no carry chain.
+    # Crowded: at least all entries but one were reserved a clock before; with at most one
+    # issue since, one more still fits.
+    consume_next = Signal(bits, name=f"{name}_consume_next", init=1)
+    with m.If(issue):
+        m.d.sync += consume_next.eq(consume_next + 1)
     any_unread = Signal(name=f"{name}_any_unread")
-    m.d.sync += [
-        unread.eq((unread + Mux(valid, Mux(issue, 0, 1),
-                                Mux(issue, (1 << len(unread)) - 1, 0)))[:len(unread)]),
-        any_unread.eq(Mux(valid & ~issue, 1, Mux(~valid & issue, unread != 1, any_unread))),
-    ]
+    m.d.sync += any_unread.eq(Mux(valid & ~issue, 1,
+                                  Mux(~valid & issue, produce != consume_next, any_unread)))
     crowded = Signal(name=f"{name}_crowded")
     m.d.sync += crowded.eq((issued - loaded)[:slot_bits] >= QUEUE_ENTRIES - 1)
     m.d.comb += issue.eq(any_unread & ~crowded)
