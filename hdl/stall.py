@@ -211,9 +211,16 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     head = Signal(width, name=f"{name}_head", reset_less=True)
     head_valid = Signal(name=f"{name}_head_valid")
     taken = head_valid & out_ready
-    load = (written != loaded) & (~head_valid | out_ready)
+    # Whether an entry is written and not yet loaded, a register kept as any_unread is, so
+    # that the output's ready is one LUT from the head's enable.
+    loaded_next = Signal(slot_bits, name=f"{name}_loaded_next", init=1)
+    waiting = Signal(name=f"{name}_waiting")
+    load = waiting & (~head_valid | out_ready)
+    m.d.sync += waiting.eq(Mux(read_valid & ~load, 1,
+                               Mux(~read_valid & load, written != loaded_next, waiting)))
     with m.If(load):
-        m.d.sync += [head.eq(select(entries, loaded[:-1])), loaded.eq(loaded + 1)]
+        m.d.sync += [head.eq(select(entries, loaded[:-1])), loaded.eq(loaded + 1),
+                     loaded_next.eq(loaded_next + 1)]
     m.d.sync += head_valid.eq(load | (head_valid & ~out_ready))
 
     # The counter takes the acceptances and deliveries of the clock before, registered, so
