@@ -331,22 +331,23 @@ def test_kits_of_the_stages(kind, tmp_path):
 
 
 def test_kit_bundles_the_dsp_model():
-    """A unit built with MULT18X18D primitives gets their behavioural model in its kit, the
-    bench names it; a generic unit gets none."""
+    """A unit built with ECP5 primitives (MULT18X18D, and LUT4 for the rsqrt's seed table)
+    gets their behavioural models in its kit, the bench names them; a generic unit gets
+    none."""
     unit = Rsqrt(multiplier="ecp5")
     text, sidecar = verilog(unit, name="rsqrt")
     files = kit_files(unit, sidecar, "rsqrt.v", verilog_text=text, count=20)
-    model = (MODELS_DIR / "MULT18X18D.v").read_text()
-    assert model_files(text) == {"MULT18X18D.v": model}
+    models = {name: (MODELS_DIR / name).read_text() for name in ("LUT4.v", "MULT18X18D.v")}
+    assert model_files(text) == models
     assert list(files) == ["rsqrt_tb.v", "rsqrt_x.hex", "rsqrt_y.hex", "rsqrt_e.hex",
-                           "MULT18X18D.v"]
-    assert files["MULT18X18D.v"] == model
-    assert "Verilog and MULT18X18D.v, behavioural models" in files["rsqrt_tb.v"]
+                           "LUT4.v", "MULT18X18D.v"]
+    assert all(files[name] == model for name, model in models.items())
+    assert "Verilog and LUT4.v, MULT18X18D.v, behavioural models" in files["rsqrt_tb.v"]
     assert model_files(verilog(Rsqrt(), name="rsqrt")[0]) == {}
     # Without the Verilog, the kit exports it again to find the primitives.
     assert kit_files(unit, sidecar, "rsqrt.v", count=20) == files
     assert list(kit_files(unit, sidecar, "rsqrt.v", verilog_text=text, testbench=False,
-                          fusesoc=True)) == ["MULT18X18D.v", "rsqrt.core"]
+                          fusesoc=True)) == ["LUT4.v", "MULT18X18D.v", "rsqrt.core"]
 
 
 @needs_icarus
@@ -398,10 +399,10 @@ def test_cli_writes_the_dsp_model_with_the_kit(tmp_path, monkeypatch, capsys):
     assert main(["verilog", "--design", "rsqrt", "--multiplier", "ecp5", "-o", "ip/rsqrt.v",
                  "--testbench", "--tb-count", "30", "--fusesoc"]) == 0
     out = capsys.readouterr().out
-    assert "wrote ip/MULT18X18D.v: behavioural simulation models" in out
+    assert "wrote ip/LUT4.v, ip/MULT18X18D.v: behavioural simulation models" in out
     names = sorted(path.name for path in Path("ip").iterdir())
-    assert names == ["MULT18X18D.v", "rsqrt.core", "rsqrt.json", "rsqrt.v", "rsqrt_e.hex",
-                     "rsqrt_tb.v", "rsqrt_x.hex", "rsqrt_y.hex"]
+    assert names == ["LUT4.v", "MULT18X18D.v", "rsqrt.core", "rsqrt.json", "rsqrt.v",
+                     "rsqrt_e.hex", "rsqrt_tb.v", "rsqrt_x.hex", "rsqrt_y.hex"]
     assert '- "MULT18X18D.v"' in Path("ip/rsqrt.core").read_text()
 
 
