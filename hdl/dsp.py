@@ -521,15 +521,14 @@ def fabric_product(m, a, b, *, enable, name, registered_rows=False):
     width = len(a) + len(b)
     # An AND with the bit, not a multiplexer to 0, which Yosys would make a register's
     # synchronous reset sharing a LUT with the clock enable.
-    rows = [(a & b[index].replicate(len(a))) << index for index in range(len(b))]
+    gated = [a & b[index].replicate(len(a)) for index in range(len(b))]
     if registered_rows:
-        staged = []
-        for index, row in enumerate(rows):
-            reg = Signal(len(a), name=f"{name}_row{index}", reset_less=True)
-            with m.If(enable):
-                m.d.sync += reg.eq(a & b[index].replicate(len(a)))
-            staged.append(reg << index)
-        rows = staged
+        staged = [Signal(len(a), name=f"{name}_row{index}", reset_less=True)
+                  for index in range(len(b))]
+        with m.If(enable):
+            m.d.sync += [reg.eq(row) for reg, row in zip(staged, gated)]
+        gated = staged
+    rows = [row << index for index, row in enumerate(gated)]
     level = 0
     while len(rows) > 1 or level == 0:
         sums = [rows[i] + rows[i + 1] if i + 1 < len(rows) else rows[i]

@@ -15,12 +15,13 @@ colour products are fabric rows on every target. The pipeline must have
 ``registers="every"``: a register column follows every group of products.
 """
 
+import numpy as np
 from amaranth.hdl import C, Cat, Instance, Module, Mux, Signal, unsigned
 from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from fxshade.model.lighting import CHANNELS, LightingConfig, lighting_fields
-from fxshade.model.rsqrt import RsqrtConfig
+from fxshade.model.rsqrt import RsqrtConfig, reduce
 from fxshade.model.targets import memory_attributes
 
 from .dsp import build_product, product_latency
@@ -183,14 +184,6 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
     x, below, over = live.pop("x"), live.pop("below"), live.pop("over")
     above = [live.pop(f"above{index}") for index in range(len(thresholds))]
 
-    def reduced(code):
-        # (e, m) of a constant code, as the model reduces it.
-        e = config.shifts[0]
-        for shift, bit in thresholds.items():
-            if code >> bit:
-                e = shift
-        return e, code << (config.m_frac - frac - 2 * e)
-
     e_shape = shape_of(config.shift_format)
     m_width = config.m_format.word_bits
     e = C(config.shift_min, e_shape)
@@ -198,8 +191,9 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
     for shift, flag in zip(thresholds, above):
         e = Mux(flag, C(shift, e_shape), e)
         m_value = Mux(flag, narrow(x << (config.m_frac - frac - 2 * shift), m_width), m_value)
-    for flag, code in ((over, config.x_max_code), (below, config.x_min_code)):
-        e_code, m_code = reduced(code)
+    # The clamped codes' (e, m), constants, as the model reduces them.
+    clamped_e, clamped_m = reduce(np.array([config.x_max_code, config.x_min_code]), config)
+    for flag, e_code, m_code in zip((over, below), clamped_e.tolist(), clamped_m.tolist()):
         e = Mux(flag, C(e_code, e_shape), e)
         m_value = Mux(flag, C(m_code, m_width), m_value)
     live = pipe.register({**live, "e": e, "m": m_value}, "rsqrt_reduce")
@@ -540,7 +534,7 @@ class _StageComponent(wiring.Component):
                             registered_stall=self._pipeline.registered_stall,
                             free_running=self._pipeline.free_running,
                             memory_attrs=memory_attributes(self._pipeline.multiplier, "ram"),
-                            delay_attrs=_delay_attributes(self._pipeline),
+                            delay_attrs=memory_attributes(self._pipeline.multiplier, "delay"),
                             in_valid=self.input.valid, in_ready=self.input.ready,
                             out_valid=self.output.valid, out_ready=self.output.ready,
                             out_payload=self.output.payload)
@@ -549,13 +543,10 @@ class _StageComponent(wiring.Component):
         return m
 
 
-def _delay_attributes(pipeline):
-    return memory_attributes(pipeline.multiplier, "delay") or None
-
-
 def stage_latency(columns, pipeline):
     """The latency of a stage of ``columns`` register columns built alone on ``pipeline``:
-    with ``free_running``, its output FIFO's three clocks more."""
+    with ``free_running``, its output FIFO's
+    :data:`~fxshade.hdl.stall.CREDIT_LATENCY` clocks more."""
     return columns + stall_latency(pipeline)
 
 
@@ -642,7 +633,7 @@ class LightingUnit(_StageComponent):
                             free_running=pipeline.free_running,
                             accepted=accepted if pipeline.free_running else None,
                             memory_attrs=memory_attributes(pipeline.multiplier, "ram"),
-                            delay_attrs=_delay_attributes(pipeline),
+                            delay_attrs=memory_attributes(pipeline.multiplier, "delay"),
                             in_valid=busy, in_ready=pipe_ready, out_valid=self.output.valid,
                             out_ready=self.output.ready, out_payload=self.output.payload)
         m.d.comb += issue_enable.eq(pipe.enable)

@@ -38,8 +38,8 @@ class Pipe:
     delay_attrs : dict, optional
         Build the delays of carried values longer than :data:`DELAY_REGISTERS` columns as
         delay lines in memories with these attributes
-        (:func:`fxshade.model.targets.memory_attributes` of ``"delay"``); by default, and for
-        the shorter delays, they are register chains.
+        (:func:`fxshade.model.targets.memory_attributes` of ``"delay"``); without (or with
+        none), and for the shorter delays, they are register chains.
 
     Attributes
     ----------
@@ -105,7 +105,7 @@ class Pipe:
     def _delay(self, values, column):
         delay = self.columns - column
         names = self._names[column:]
-        if self._delay_attrs is None or delay <= DELAY_REGISTERS:
+        if not self._delay_attrs or delay <= DELAY_REGISTERS:
             for name in names:
                 values = {key: self._reg(value, f"{name}_{key}") for key, value in values.items()}
             return values

@@ -177,10 +177,12 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     # The queue: the chosen bank is written into one of QUEUE_ENTRIES registers, and the head
     # (the output) loads the oldest of them whenever it is empty or taken. A read reserves an
     # entry when it is issued, until the head loads it; three counters, modulo twice the
-    # entries (a wrap bit above the index), say which entries are written and reserved, and
-    # ``ready`` reaches only the head's enable.
+    # entries (a wrap bit above the index), say which entries are issued, written and loaded
+    # (the reads issued are the read pointer's low bits), and ``ready`` reaches only the
+    # head's enable.
     slot_bits = QUEUE_ENTRIES.bit_length()
-    issued = Signal(slot_bits, name=f"{name}_issued")
+    assert bits >= slot_bits, (capacity, QUEUE_ENTRIES)
+    issued = consume[:slot_bits]
     written = Signal(slot_bits, name=f"{name}_written")
     loaded = Signal(slot_bits, name=f"{name}_loaded")
     entries = [Signal(width, name=f"{name}_queue{index}", reset_less=True)
@@ -206,8 +208,6 @@ def credit_output(m, *, valid, payload, capacity, accepted, room, out_valid, out
     crowded = Signal(name=f"{name}_crowded")
     m.d.sync += crowded.eq((issued - loaded)[:slot_bits] >= QUEUE_ENTRIES - 1)
     m.d.comb += issue.eq(any_unread & ~crowded)
-    with m.If(issue):
-        m.d.sync += issued.eq(issued + 1)
     head = Signal(width, name=f"{name}_head", reset_less=True)
     head_valid = Signal(name=f"{name}_head_valid")
     taken = head_valid & out_ready
