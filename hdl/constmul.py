@@ -1,11 +1,11 @@
 """Multiplication by a constant with shifts and adds, in canonical signed-digit form."""
 
-from amaranth.hdl import C, Cat, Signal, signed
+from amaranth.hdl import C, Cat, Signal
 
-from .fixed import narrow
+from .fixed import name_unused, narrow
 
 __all__ = ["csd_digits", "constant_multiply", "pipelined_constant_multiply",
-           "constant_multiply_latency"]
+           "constant_multiply_latency", "CHAIN_BITS"]
 
 
 def csd_digits(constant):
@@ -70,67 +70,141 @@ def constant_multiply(value, constant):
     return narrow(product, width)
 
 
-def constant_multiply_latency(constant):
-    """Enabled clock edges of :func:`pipelined_constant_multiply` by ``constant``: one per
-    level of the tree of its signed digits (0 for a constant of one digit or none)."""
-    return (len(csd_digits(constant)) - 1).bit_length()
+#: Bits above which a carry chain of :func:`pipelined_constant_multiply` is cut in two
+#: registered halves. On an ECP5-6 (nextpnr) a carry cell adds 0.07 ns a bit pair, so that a
+#: 40-bit chain with its register and a 1.5 ns route fits 4.3 ns; the 60-bit chain of a 32-bit
+#: value times a 28-bit constant was the lighting unit's critical path (4.9 ns).
+CHAIN_BITS = 40
 
 
-def _low_bits(value, count):
-    """The low ``count`` bits of the signed ``value``, sign-extended where it is narrower."""
-    if len(value) < count:
-        value = Cat(value, value[-1].replicate(count - len(value)))
-    return value[:count]
+def _plan(constant, width):
+    """The adder tree of :func:`pipelined_constant_multiply`: a list of levels, each
+    ``(ops, split)``, where ``ops`` are ``("pass", i)``, ``("add", i, j)`` or ``("sub", i, j)``
+    over the previous level's terms (the first level's are the digits, positive first, each by
+    increasing shift) and ``split`` says that the level's chains are cut in two halves.
+
+    The terms of each sign are summed apart, neighbours by shift, so that a sum's chain covers
+    only the bits where both can be non-zero; the one subtraction, of the negative digits'
+    sum from the positive ones', comes last, where it is the exact non-negative product.
+    Each term is ``(sign, low, bound)``: its bits below ``low`` are zero, its value at most
+    ``bound``.
+    """
+    digits = csd_digits(constant)
+    largest = (1 << width) - 1
+    terms = [(sign, shift, largest << shift)
+             for sign in (1, -1) for shift, digit in digits if digit == sign]
+    levels = []
+    while len(terms) > 1:
+        positive = [i for i, term in enumerate(terms) if term[0] > 0]
+        negative = [i for i, term in enumerate(terms) if term[0] < 0]
+        if len(positive) == 1 and len(negative) == 1:
+            ops = [("sub", positive[0], negative[0])]
+        else:
+            ops = [("add", *group[k:k + 2]) if k + 1 < len(group) else ("pass", group[k])
+                   for group in (positive, negative) for k in range(0, len(group), 2)]
+        chains, merged = [], []
+        for op in ops:
+            if op[0] == "pass":
+                merged.append(terms[op[1]])
+                continue
+            (sign, la, ba), (_, lb, bb) = terms[op[1]], terms[op[2]]
+            bound = ba + bb if op[0] == "add" else ba
+            chains.append(bound.bit_length() - _split_bit(op[0], la, lb))
+            merged.append((sign if op[0] == "add" else 1, min(la, lb), bound))
+        levels.append((ops, max(chains, default=0) > CHAIN_BITS))
+        terms = merged
+    return levels
+
+
+def _split_bit(op, low_a, low_b):
+    """The bit where a pair's carry chain starts: below it only one term has bits, which pass
+    by the adder (a sum: the higher low bit; a difference: the subtrahend's low bit)."""
+    return max(low_a, low_b) if op == "add" else low_b
+
+
+def constant_multiply_latency(constant, width):
+    """Enabled clock edges of :func:`pipelined_constant_multiply` by ``constant`` of a
+    ``width``-bit value: one per level of its adder tree, two for a level whose chains are cut
+    in halves (0 for a constant of one digit or none)."""
+    return sum(1 + split for _, split in _plan(constant, width))
 
 
 def pipelined_constant_multiply(m, value, constant, *, enable, name):
     """:func:`constant_multiply` with a register column after each level of the adder tree,
-    under the clock enable ``enable``: one carry chain a column. The signed digits are summed
-    as signed terms (the total is the exact, non-negative product), ``constant_multiply_latency``
-    edges after ``value``.
+    under the clock enable ``enable``, ``constant_multiply_latency(constant, len(value))``
+    edges after ``value``. Exact.
 
-    Each partial sum is as wide as the bound of its digits needs, and its low bits below the
-    other term's lowest digit pass by the adder, so that a carry chain covers only the bits
-    where both terms can be non-zero."""
+    The digits of each sign are summed apart, each sum as wide as its digits' bound, its low
+    bits below the other term's lowest digit passing by the adder; the negative digits' sum is
+    subtracted last. A level with a chain longer than :data:`CHAIN_BITS` takes two columns:
+    the low half of each chain and its carry-out, then the high half with that carry in."""
     width = len(value) + constant.bit_length()
     digits = csd_digits(constant)
     if not digits:
         return C(0, max(width, 1))
     largest = (1 << len(value)) - 1
-    # Terms: (value, sign, low, bound): a signed value whose bits below `low` are zero and
-    # whose magnitude is at most `bound`. A negative digit is subtracted where it meets another
-    # term (no negation, whose operand the export cannot widen).
-    unsigned_value = Cat(value, C(0, 1)).as_signed()
-    terms = [(unsigned_value << shift, sign, shift, largest << shift) for shift, sign in digits]
-    level = 0
-    while len(terms) > 1:
-        terms.sort(key=lambda term: -term[1])    # positive terms first, stable
-        pairs = [terms[i:i + 2] for i in range(0, len(terms), 2)]
-        terms = []
-        for index, pair in enumerate(pairs):
-            if len(pair) == 1:
-                total, sign, low, bound = pair[0]
+    terms = [(value << shift, shift, largest << shift)
+             for sign in (1, -1) for shift, digit in digits if digit == sign]
+    for level, (ops, split) in enumerate(_plan(constant, len(value))):
+        merged = []
+        for index, op in enumerate(ops):
+            reg_name = f"{name}_l{level}_{index}"
+            if op[0] == "pass":
+                total, low, bound = terms[op[1]]
+                if split:
+                    total = _register(m, total, enable, f"{reg_name}_wait")
             else:
-                (a, sa, la, ba), (b, sb, lb, bb) = pair
-                # Below `split` b is zero (and so is a below its own low bit, in a sum): there
-                # a's or b's bits pass by the adder, with no carry or borrow out of them.
-                if sa == sb:
-                    split = max(la, lb)
-                    below = _low_bits(a if la < lb else b, split)
-                    high = (a >> split) + (b >> split)
-                else:
-                    split = lb
-                    below = _low_bits(a, split)
-                    high = (a >> split) - (b >> split)
-                total = Cat(below, high).as_signed() if split else high
-                low, sign, bound = min(la, lb), sa, ba + bb
-            reg = Signal(signed(bound.bit_length() + 1), name=f"{name}_l{level}_{index}",
-                         reset_less=True)
-            with m.If(enable):
-                m.d.sync += reg.eq(total)
-            terms.append((reg, sign, low, bound))
-        level += 1
-    total, sign, _, _ = terms[0]
-    assert sign > 0, "a non-negative constant's digits sum to a positive term"
-    assert level == constant_multiply_latency(constant)
-    return narrow(total.as_unsigned(), width)
+                (a, la, ba), (b, lb, bb) = terms[op[1]], terms[op[2]]
+                bound = ba + bb if op[0] == "add" else ba
+                low, at = min(la, lb), _split_bit(op[0], la, lb)
+                total = _pair(m, a, b, op[0] == "sub", at, bound.bit_length(), split=split,
+                              enable=enable, name=reg_name)
+            merged.append((_register(m, narrow(total, bound.bit_length()), enable, reg_name),
+                           low, bound))
+        terms = merged
+    total, _, _ = terms[0]
+    return narrow(total, width)
+
+
+def _register(m, value, enable, name):
+    reg = Signal(len(value), name=name, reset_less=True)
+    with m.If(enable):
+        m.d.sync += reg.eq(value)
+    return reg
+
+
+def _pair(m, a, b, subtract, at, width, *, split, enable, name):
+    """``a + b`` or ``a - b`` (unsigned, the result known to be non-negative and below
+    ``2**width``), with ``b`` zero below bit ``at``: ``a``'s bits there pass, and one carry
+    chain covers the bits from ``at`` up, in one column or, with ``split``, two."""
+    chain = width - at
+    x, y = narrow(a[at:], chain), b[at:]
+    if subtract:
+        # a - b = a + ~b + 1, modulo 2**width; above b's own bits ~b is ones.
+        y = ~y[:chain] if len(y) >= chain else \
+            Cat(~y, C((1 << (chain - len(y))) - 1, chain - len(y)))
+    else:
+        y = narrow(y, chain)
+    half = chain // 2 if split else chain
+    low = _carry_add(m, x[:half], y[:half], C(int(subtract), 1), f"{name}_sum")
+    if split:
+        staged = _register(m, Cat(low, x[half:], y[half:], narrow(a, at)), enable,
+                           f"{name}_low")
+        x_high = staged[half + 1:chain + 1]
+        y_high = staged[chain + 1:2 * chain - half + 1]
+        high = _carry_add(m, x_high, y_high, staged[half], f"{name}_high")
+        low = Cat(staged[:half], high[:chain - half])
+        below = staged[2 * chain - half + 1:]
+    else:
+        low = low[:chain]
+        below = narrow(a, at)
+    return Cat(below, low)
+
+
+def _carry_add(m, x, y, carry, name):
+    """``x + y + carry`` (``carry`` one bit), ``max(len(x), len(y)) + 1`` bits, by one carry
+    chain: the carry rides as the bit below, paired with a 1."""
+    total = Signal(max(len(x), len(y)) + 2, name=name)
+    m.d.comb += total.eq(Cat(C(1, 1), x) + Cat(carry, y))
+    name_unused(m, total[0], f"{name}_carry_in")
+    return total[1:]

@@ -552,7 +552,7 @@ def product_latency(spec, pipeline):
     if spec.variable and spec.fabric:
         return fabric_latency(spec.b_width, pipeline.split_adders)
     if not spec.variable and pipeline.split_adders:
-        return constant_multiply_latency(spec.constant)
+        return constant_multiply_latency(spec.constant, spec.a_width)
     if not spec.variable or mapping == "generic" or mapping in PLAIN_MAPPINGS:
         return 0
     if spec.square:
@@ -581,7 +581,7 @@ def build_product(m, spec, a, b=None, *, mapping, enable, behavioural=False, spl
         assert b is None, name
         if split_adders:
             return (pipelined_constant_multiply(m, a, spec.constant, enable=enable, name=name),
-                    constant_multiply_latency(spec.constant))
+                    constant_multiply_latency(spec.constant, len(a)))
         return constant_multiply(a, spec.constant), 0
     assert len(b) == spec.b_width, (name, len(b), spec)
     if spec.fabric:

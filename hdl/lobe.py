@@ -37,7 +37,8 @@ def columns(config):
     (and, with ``"ecp5"``, the column each DSP multiplier with an adder tree adds to split its
     last adder: :func:`~fxshade.hdl.dsp.multiplier_latency` with ``split_adders``; a square
     takes :func:`~fxshade.hdl.dsp.square_latency`, one DSP block and fabric rows; and with
-    ``split_adders`` a product by a constant takes a column per level of its adder tree,
+    ``split_adders`` a product by a constant takes a column per level of its adder tree, two
+    for a level whose chains are cut in halves,
     :func:`~fxshade.hdl.constmul.constant_multiply_latency`).
     The multiplications are those of ``config.multiplications()``.
     """

@@ -371,8 +371,9 @@ def test_csd_digits():
         csd_digits(-1)
 
 
-@pytest.mark.parametrize("constant", [0, 1, 3, 7, 0b1011011101, 12345, 32897, 65535, 99991])
-@pytest.mark.parametrize("width", [1, 5, 23])
+@pytest.mark.parametrize("constant", [0, 1, 3, 7, 0b1011011101, 12345, 32897, 65535, 99991,
+                                      174947751])
+@pytest.mark.parametrize("width", [1, 5, 23, 32])
 def test_pipelined_constant_multiply_is_exact(constant, width):
     """Every product exact, at the declared latency, for operands with the top bit set too (a
     term sign-extended from it would be negative), of digits of both signs and widths narrower
@@ -384,7 +385,7 @@ def test_pipelined_constant_multiply_is_exact(constant, width):
     toggle = Signal()
     m.d.sync += toggle.eq(~toggle)  # a clock domain even for a constant of one digit
     product = pipelined_constant_multiply(m, value, constant, enable=C(1, 1), name="k")
-    latency = constant_multiply_latency(constant)
+    latency = constant_multiply_latency(constant, width)
     rng = np.random.default_rng(constant + width)
     values = [0, (1 << width) - 1, 1 << (width - 1)] + list(rng.integers(0, 1 << width, 40))
     got = []
@@ -418,8 +419,8 @@ def test_split_adders_adds_two_columns(name):
     plain = config.replace(pipeline=Pipeline(**{**config.pipeline.to_dict(),
                                                 "split_adders": False}))
     # Two columns, and with a constant product (1/B) a column per level of its adder tree.
-    constants = sum(constant_multiply_latency(mul.constant) for mul in config.multiplications()
-                    if not mul.variable)
+    constants = sum(constant_multiply_latency(mul.constant, mul.a_width)
+                    for mul in config.multiplications() if not mul.variable)
     assert latency(config) == latency(plain) + 2 + constants
     samples = corner_inputs(config)
     record = run_stream(config, samples, rng=np.random.default_rng(7))
@@ -617,3 +618,15 @@ def test_registered_stall_reset_mid_stream_leaves_no_stale_valid(stalled):
     cos = np.array([c for c, _ in after])
     n = np.array([n for _, n in after])
     assert seen == evaluate(cos, n, config).tolist()
+
+
+def test_long_carry_chains_take_two_columns():
+    """A level whose chain is longer than CHAIN_BITS takes a column more: the 60-bit
+    difference of a 32-bit value times 174947751 (11 signed digits, four levels) is cut in two,
+    and its products stay exact (test_pipelined_constant_multiply_is_exact, width 32)."""
+    from fxshade.hdl.constmul import CHAIN_BITS
+
+    assert len(csd_digits(174947751)) == 11
+    assert constant_multiply_latency(174947751, 32) == 4 + 1
+    assert constant_multiply_latency(32897, 16) == 2  # chains of 17 bits: none is cut
+    assert 32 + 28 > CHAIN_BITS
