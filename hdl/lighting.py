@@ -144,13 +144,14 @@ def _table_in_logic(pipeline):
 def rsqrt_latency(config, pipeline):
     """Columns of :func:`rsqrt_datapath`: the reduction's comparisons and its choice, the
     table (a block RAM's read and its output register, or the levels of a table in LUTs), and
-    per step three groups of products, ``h`` and the new ``y``."""
+    per step three groups of products, ``h``, and the new ``y`` in two (the sum and the
+    difference, then the choice)."""
     specs = _specs(config.multiplications())
     columns = 2 + (_table_levels(config.table_bits) if _table_in_logic(pipeline) else 2)
     for step in range(len(config.steps)):
         columns += sum(group_latency([specs[f"rsqrt{step}_{part}"]], pipeline,
                                      settle=part != "square")
-                       for part in ("square", "m", "h")) + 2
+                       for part in ("square", "m", "h")) + 3
     return columns
 
 
@@ -255,12 +256,17 @@ def rsqrt_datapath(m, pipe, config, x, pipeline, *, behavioural_dsp=False, live=
         live = products(m, pipe, live, {"yh": (specs[f"{name}_h"], live["y"], h_magnitude)},
                         pipeline, behavioural_dsp=behavioural_dsp, name=f"{name}_yh",
                         settle=True)
-        # y' = y + y h / 2, rounded to nearest at the step's bits.
-        yh, negative = live.pop("yh"), live.pop("h_negative")
+        # y' = y + y h / 2, rounded to nearest at the step's bits: the sum and the difference,
+        # a carry chain each, in one column, and h's sign chooses in the next, so that no
+        # path has a carry chain and a choice after it.
+        yh = live.pop("yh")
         base = (live.pop("y") << (frac + 1)) + (1 << y_frac)
-        total = Mux(negative, base - yh, base + yh).as_unsigned()
-        name_unused(m, total[:y_frac + 1], f"{name}_round")
-        live["y"] = narrow(total[y_frac + 1:], 1 + frac)
+        totals = {}
+        for key, total in (("y_plus", base + yh), ("y_minus", base - yh)):
+            name_unused(m, total[:y_frac + 1], f"{name}_{key}_round")
+            totals[key] = narrow(total[y_frac + 1:], 1 + frac)
+        live = pipe.register({**live, **totals}, f"{name}_y_sums")
+        live["y"] = Mux(live.pop("h_negative"), live.pop("y_minus"), live.pop("y_plus"))
         live = pipe.register(live, f"{name}_y")
         y_frac = frac
     live.pop("m")
@@ -326,7 +332,7 @@ def dot_latency(config):
     group = [specs[f"normal_square_{axis}"] for axis in _AXES]
     for light in range(config.lanes):
         group += [specs[f"dot_{v}{light}{axis}"] for v in "lh" for axis in _AXES]
-    return group_latency(group, config.pipeline, settle=True) + 3
+    return group_latency(group, config.pipeline, settle=True) + 4
 
 
 def dots_datapath(m, pipe, config, inputs, vectors, *, behavioural_dsp=False, live=None):
@@ -350,15 +356,24 @@ def dots_datapath(m, pipe, config, inputs, vectors, *, behavioural_dsp=False, li
             signs[f"s_{vector}{axis}"] = negative ^ normal[axis][1]
     live = products(m, pipe, {**(live or {}), **signs}, requests, config.pipeline,
                     behavioural_dsp=behavioural_dsp, name="dots", settle=True)
-    # The signs applied, then the three terms summed in two columns: one carry chain each.
+    # The signs applied as -p = ~p + 1 in two columns, the complement (LUTs) and then the
+    # increment (a carry chain), so that no column holds a LUT after a carry chain; then the
+    # three terms summed in two columns, one carry chain each.
     width = config.dot_format.word_bits
     x_width = config.x_format.word_bits
-    terms = {}
+    complements = {}
     for vector in vectors:
         for axis in _AXES:
             product = live.pop(f"p_{vector}{axis}")
+            negative = live[f"s_{vector}{axis}"]
+            complements[f"c_{vector}{axis}"] = narrow(product, width) ^ negative.replicate(width)
+    live = pipe.register({**live, **complements}, "dot_complement")
+    terms = {}
+    for vector in vectors:
+        for axis in _AXES:
+            complement = live.pop(f"c_{vector}{axis}")
             negative = live.pop(f"s_{vector}{axis}")
-            terms[f"t_{vector}{axis}"] = Mux(negative, -product, product)[:width].as_signed()
+            terms[f"t_{vector}{axis}"] = (complement + negative)[:width].as_signed()
     live = pipe.register({**live, **terms}, "dot_signed")
     partial = {"x01": narrow(live.pop("sq_x") + live.pop("sq_y"), x_width)}
     for vector in vectors:
@@ -386,7 +401,7 @@ def combine_latency(config):
     # lights in turn, one column.
     sum_levels = 1 if config.clocks_per_fragment > 1 else config.lanes.bit_length()
     return (group_latency(first, config.pipeline) + 1 + group_latency(second, config.pipeline) +
-            sum_levels + 3)
+            sum_levels + 2 + group_latency([specs["divide"]], config.pipeline))
 
 
 def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
@@ -453,20 +468,21 @@ def combine_datapath(m, pipe, config, colours, diffuse, specular, *, live=None):
     live = pipe.register({**live, **rounded}, "combine_round")
     magic, shift = config.divide_constants
     spec = specs["divide"]
-    divided = {}
     # Only B < C**2 leaves unsaturated, so only its low bits enter the division: a quotient
-    # of the bits above is never used, and the carry chains are that much shorter.
+    # of the bits above is never used, and the carry chains are that much shorter. With split
+    # adders the division's shifts and adds take a register column a level.
     kept = min(spec.a_width, (c_max * c_max - 1).bit_length())
+    saturated, requests = {}, {}
     for c in CHANNELS:
         b = live.pop(f"b{c}")
-        quotient, _ = build_product(m, spec, narrow(b[:kept], spec.a_width),
-                                    mapping=pipeline.multiplier, enable=pipe.enable,
-                                    name="divide")
+        saturated[f"sat{c}"] = b >= c_max * c_max
+        requests[f"p{c}"] = (spec, narrow(b[:kept], spec.a_width), None)
+    live = products(m, pipe, {**live, **saturated}, requests, pipeline, name="divide")
+    out = {}
+    for c in CHANNELS:
+        quotient = live.pop(f"p{c}")
         name_unused(m, quotient[:shift], f"divide_{c}")
-        divided[f"q{c}"] = narrow(quotient[shift:], config.colour_bits)
-        divided[f"sat{c}"] = b >= c_max * c_max
-    live = pipe.register({**live, **divided}, "divide")
-    out = {c: Mux(live.pop(f"sat{c}"), c_max, live.pop(f"q{c}")) for c in CHANNELS}
+        out[c] = Mux(live.pop(f"sat{c}"), c_max, narrow(quotient[shift:], config.colour_bits))
     registered = pipe.register({**live, **out}, "out")
     return {c: registered.pop(c) for c in CHANNELS}, registered
 
