@@ -107,12 +107,24 @@ def _align(m, value, from_frac, to_frac, width, name):
     return narrow(value[drop:], width)
 
 
-def _round_shift(m, value, shift, width, name):
-    """``(value + 2**(shift - 1)) >> shift`` of an unsigned value, as ``width`` bits (the caller
-    guarantees the range); the dropped bits are named unused."""
-    if shift <= 0:
+def _round_shift(m, value, shift, width, name, *, carry=None):
+    """``(value + carry + 2**(shift - 1)) >> shift`` of an unsigned value and an optional
+    one-bit ``carry``, by one carry chain, as ``width`` bits (the caller guarantees the range);
+    the dropped bits are named unused."""
+    if carry is not None:
+        # The carry rides as the bit below, paired with a 1.
+        total = Signal(len(value) + 2, name=f"{name}_sum")
+        m.d.comb += total.eq(Cat(C(1, 1), value) +
+                             Cat(carry, C(1 << (shift - 1) if shift > 0 else 0, len(value))))
+        name_unused(m, total[0], f"{name}_carry_in")
+        value, carry = total[1:], None
+        if shift <= 0:
+            return narrow(value << -shift, width)
+        total = value
+    elif shift <= 0:
         return narrow(value << -shift, width)
-    total = value + (1 << (shift - 1))
+    else:
+        total = value + (1 << (shift - 1))
     name_unused(m, total[:shift], name)
     if len(total) > shift + width:
         name_unused(m, total[shift + width:], f"{name}_high")
@@ -522,7 +534,8 @@ def lighting_latency(config):
     scale = group_latency([specs["scale_l0"], specs["scale_h0"]], config.pipeline,
                           settle=True)
     issue = config.clocks_per_fragment if config.clocks_per_fragment > 1 else 0
-    return (issue + dot_latency(config) + rsqrt_latency(config.rsqrt, config.pipeline) + 2 +
+    # The gates' flags; the magnitudes' complement, rounding and choice by e.
+    return (issue + dot_latency(config) + 1 + rsqrt_latency(config.rsqrt, config.pipeline) + 3 +
             scale + 1 + lobe_columns(config.lobe) + combine_latency(config) +
             stall_latency(config.pipeline))
 
@@ -665,28 +678,48 @@ class LightingUnit(_StageComponent):
                    if name.startswith(("ka", "kd", "ks", "la", "lc"))}
         pipe.carry_in({**colours, "n": values["n"]})
         live = dots_datapath(m, pipe, config, values, vectors, behavioural_dsp=behavioural)
+        # The gates N.L > 0: whether d is not zero, by ORs of four bits in one column and of
+        # those in the next (with the sign), instead of a tree three LUTs deep.
+        diffuse_vectors = [vector for vector in vectors if vector.startswith("l")]
+        flags = {}
+        for vector in diffuse_vectors:
+            dot = live[f"dot_{vector}"]
+            flags[f"nonzero_{vector}"] = Cat(*(dot[i:i + 4].any()
+                                               for i in range(0, len(dot), 4)))
+        live = pipe.register({**live, **flags}, "dot_flags")
+        for vector in diffuse_vectors:
+            live[f"gate_{vector}"] = ~live[f"dot_{vector}"][-1] & \
+                live.pop(f"nonzero_{vector}").any()
         y, e, live = rsqrt_datapath(m, pipe, config.rsqrt, live.pop("x"), config.pipeline,
                                     behavioural_dsp=behavioural, live=live)
-        # |d|' = round(|d| 2**-e) at dot_frac bits, the magnitude first; the gates N.L > 0.
+        # |d|' = round(|d| 2**-e) at dot_frac bits, |d| = (d ^ s) + s for the sign s: the
+        # complement in one column, the increment and the rounding by each candidate shift,
+        # one carry chain each, in the next, and e's choice in the one after.
         magnitude_fmt = config.dot_magnitude_format
         rsqrt = config.rsqrt
         columns = {"y": y, "e": e}
         for vector in vectors:
             dot = live.pop(f"dot_{vector}")
-            columns[f"abs_{vector}"], negative = _magnitude(dot)
-            if vector.startswith("h"):
-                columns[f"neg_{vector}"] = negative
-            else:
-                columns[f"gate_{vector}"] = ~negative & dot.any()
+            negative = dot[-1]
+            columns[f"complement_{vector}"] = dot.as_unsigned() ^ negative.replicate(len(dot))
+            columns[f"neg_{vector}"] = negative
+            if vector in diffuse_vectors:
+                columns[f"gate_{vector}"] = live.pop(f"gate_{vector}")
         live = pipe.register(columns, "dot_abs")
+        for vector in vectors:
+            complement = live.pop(f"complement_{vector}")
+            negative = live[f"neg_{vector}"] if vector.startswith("h") else \
+                live.pop(f"neg_{vector}")
+            for shift in rsqrt.shifts:
+                live[f"round_{vector}_{shift}"] = _round_shift(
+                    m, complement, config.dot_exact_frac - magnitude_fmt.frac_bits + shift,
+                    magnitude_fmt.word_bits, f"dot_{vector}_{shift}", carry=negative)
+        live = pipe.register(live, "dot_rounded")
         e = live.pop("e")
         for vector in vectors:
-            magnitude = live.pop(f"abs_{vector}")
             shifted = None
             for shift in rsqrt.shifts:
-                candidate = _round_shift(m, magnitude, config.dot_exact_frac -
-                                         magnitude_fmt.frac_bits + shift,
-                                         magnitude_fmt.word_bits, f"dot_{vector}_{shift}")
+                candidate = live.pop(f"round_{vector}_{shift}")
                 shifted = candidate if shifted is None else Mux(e == shift, candidate, shifted)
             live[f"mag_{vector}"] = shifted
         live = pipe.register(live, "dot_magnitudes")
