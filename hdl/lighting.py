@@ -721,7 +721,11 @@ class LightingUnit(_StageComponent):
             for shift in rsqrt.shifts:
                 candidate = live.pop(f"round_{vector}_{shift}")
                 shifted = candidate if shifted is None else Mux(e == shift, candidate, shifted)
-            live[f"mag_{vector}"] = shifted
+            # A refused term (N.L <= 0, or N.H < 0, which the lobe's clamp makes 0) is a zero
+            # magnitude, so that its scaled value rounds to 0 with no choice after the rounding.
+            kept = live[f"gate_{vector}"] if vector in diffuse_vectors else \
+                ~live.pop(f"neg_{vector}")
+            live[f"mag_{vector}"] = Mux(kept, shifted, 0)
         live = pipe.register(live, "dot_magnitudes")
         specs = _specs(config.multiplications())
         requests = {f"scaled_{vector}": (specs[f"scale_{vector}"], live.pop(f"mag_{vector}"),
@@ -738,15 +742,10 @@ class LightingUnit(_StageComponent):
                 value = _round_shift(m, live.pop(f"scaled_{vector}"), shift,
                                      cos_fmt.word_bits - 1, f"scale_{vector}")
                 if v == "h":
-                    # A negative N^.H enters the lobe as 0, which its clamp makes of any
-                    # negative cos: no negation needed.
-                    rounded[f"cos{light}"] = narrow(Mux(live.pop(f"neg_{vector}"), 0, value),
-                                                    cos_fmt.word_bits)
+                    rounded[f"cos{light}"] = narrow(value, cos_fmt.word_bits)
                 else:
-                    gate = live.pop(f"gate_{vector}")
-                    rounded[f"gate{light}"] = gate
-                    rounded[f"diffuse{light}"] = Mux(
-                        gate, narrow(value, config.diffuse_format.word_bits), 0)
+                    rounded[f"gate{light}"] = live.pop(f"gate_{vector}")
+                    rounded[f"diffuse{light}"] = narrow(value, config.diffuse_format.word_bits)
         live = pipe.register({**live, **rounded}, "scale_round")
         lanes = [{"cos": live.pop(f"cos{light}").as_signed(), "gate": live.pop(f"gate{light}"),
                   "diffuse": live.pop(f"diffuse{light}")} for light in range(config.lanes)]
