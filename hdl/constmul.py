@@ -1,4 +1,5 @@
-"""Multiplication by a constant with shifts and adds, in canonical signed-digit form."""
+"""Multiplication by a constant with shifts and adds: by its canonical signed digits in one
+column, or by its set bits in a pipelined adder tree."""
 
 from amaranth.hdl import C, Cat, Signal
 
@@ -72,79 +73,64 @@ def constant_multiply(value, constant):
 
 #: Bits above which a carry chain of :func:`pipelined_constant_multiply` is cut in two
 #: registered halves. On an ECP5-6 (nextpnr) a carry cell adds 0.07 ns a bit pair, so that a
-#: 40-bit chain with its register and a 1.5 ns route fits 4.3 ns; the 60-bit chain of a 32-bit
-#: value times a 28-bit constant was the lighting unit's critical path (4.9 ns).
+#: 40-bit chain with its register and a 1.5 ns route fits 4.3 ns; a 60-bit chain (a 32-bit value
+#: times a 28-bit constant) was the lighting unit's critical path (4.9 ns).
 CHAIN_BITS = 40
 
 
 def _plan(constant, width):
     """The adder tree of :func:`pipelined_constant_multiply`: a list of levels, each
-    ``(ops, split)``, where ``ops`` are ``("pass", i)``, ``("add", i, j)`` or ``("sub", i, j)``
-    over the previous level's terms (the first level's are the digits, positive first, each by
-    increasing shift) and ``split`` says that the level's chains are cut in two halves.
+    ``(ops, split)``, where ``ops`` are ``("pass", i)`` or ``("add", i, j)`` over the previous
+    level's terms (the first level's are the constant's set bits, by increasing shift) and
+    ``split`` says that the level's chains are cut in two halves.
 
-    The terms of each sign are summed apart, neighbours by shift, so that a sum's chain covers
-    only the bits where both can be non-zero; the one subtraction, of the negative digits'
-    sum from the positive ones', comes last, where it is the exact non-negative product.
-    Each term is ``(sign, low, bound)``: its bits below ``low`` are zero, its value at most
-    ``bound``.
+    Neighbours by shift are summed, so that a sum's chain covers only the bits where both can
+    be non-zero. Each term is ``(low, bound)``: its bits below ``low`` are zero, its value at
+    most ``bound``.
     """
-    digits = csd_digits(constant)
     largest = (1 << width) - 1
-    terms = [(sign, shift, largest << shift)
-             for sign in (1, -1) for shift, digit in digits if digit == sign]
+    terms = [(shift, largest << shift) for shift in range(constant.bit_length())
+             if constant >> shift & 1]
     levels = []
     while len(terms) > 1:
-        positive = [i for i, term in enumerate(terms) if term[0] > 0]
-        negative = [i for i, term in enumerate(terms) if term[0] < 0]
-        if len(positive) == 1 and len(negative) == 1:
-            ops = [("sub", positive[0], negative[0])]
-        else:
-            ops = [("add", *group[k:k + 2]) if k + 1 < len(group) else ("pass", group[k])
-                   for group in (positive, negative) for k in range(0, len(group), 2)]
+        ops = [("add", k, k + 1) if k + 1 < len(terms) else ("pass", k)
+               for k in range(0, len(terms), 2)]
         chains, merged = [], []
         for op in ops:
             if op[0] == "pass":
                 merged.append(terms[op[1]])
                 continue
-            (sign, la, ba), (_, lb, bb) = terms[op[1]], terms[op[2]]
-            bound = ba + bb if op[0] == "add" else ba
-            chains.append(bound.bit_length() - _split_bit(op[0], la, lb))
-            merged.append((sign if op[0] == "add" else 1, min(la, lb), bound))
+            (la, ba), (lb, bb) = terms[op[1]], terms[op[2]]
+            chains.append((ba + bb).bit_length() - max(la, lb))
+            merged.append((min(la, lb), ba + bb))
         levels.append((ops, max(chains, default=0) > CHAIN_BITS))
         terms = merged
     return levels
 
 
-def _split_bit(op, low_a, low_b):
-    """The bit where a pair's carry chain starts: below it only one term has bits, which pass
-    by the adder (a sum: the higher low bit; a difference: the subtrahend's low bit)."""
-    return max(low_a, low_b) if op == "add" else low_b
-
-
 def constant_multiply_latency(constant, width):
     """Enabled clock edges of :func:`pipelined_constant_multiply` by ``constant`` of a
     ``width``-bit value: one per level of its adder tree, two for a level whose chains are cut
-    in halves (0 for a constant of one digit or none)."""
+    in halves (0 for a constant of one set bit or none)."""
     return sum(1 + split for _, split in _plan(constant, width))
 
 
 def pipelined_constant_multiply(m, value, constant, *, enable, name):
-    """:func:`constant_multiply` with a register column after each level of the adder tree,
-    under the clock enable ``enable``, ``constant_multiply_latency(constant, len(value))``
-    edges after ``value``. Exact.
+    """``value * constant`` with a register column after each level of an adder tree of the
+    constant's set bits, under the clock enable ``enable``,
+    ``constant_multiply_latency(constant, len(value))`` edges after ``value``. Exact.
 
-    The digits of each sign are summed apart, each sum as wide as its digits' bound, its low
-    bits below the other term's lowest digit passing by the adder; the negative digits' sum is
-    subtracted last. A level with a chain longer than :data:`CHAIN_BITS` takes two columns:
-    the low half of each chain and its carry-out, then the high half with that carry in."""
+    Unlike :func:`constant_multiply`, every term is added: the subtraction of canonical
+    signed digits would put an inverting LUT before a carry chain. Each sum is as wide as its
+    terms' bound, its low bits below the other term's lowest bit passing by the adder; a level
+    with a chain longer than :data:`CHAIN_BITS` takes two columns: the low half of each chain
+    and its carry-out, then the high half with that carry in."""
     width = len(value) + constant.bit_length()
-    digits = csd_digits(constant)
-    if not digits:
+    if not constant:
         return C(0, max(width, 1))
     largest = (1 << len(value)) - 1
-    terms = [(value << shift, shift, largest << shift)
-             for sign in (1, -1) for shift, digit in digits if digit == sign]
+    terms = [(value << shift, shift, largest << shift) for shift in range(constant.bit_length())
+             if constant >> shift & 1]
     for level, (ops, split) in enumerate(_plan(constant, len(value))):
         merged = []
         for index, op in enumerate(ops):
@@ -155,9 +141,8 @@ def pipelined_constant_multiply(m, value, constant, *, enable, name):
                     total = _register(m, total, enable, f"{reg_name}_wait")
             else:
                 (a, la, ba), (b, lb, bb) = terms[op[1]], terms[op[2]]
-                bound = ba + bb if op[0] == "add" else ba
-                low, at = min(la, lb), _split_bit(op[0], la, lb)
-                total = _pair(m, a, b, op[0] == "sub", at, bound.bit_length(), split=split,
+                bound, low = ba + bb, min(la, lb)
+                total = _pair(m, a, b, max(la, lb), bound.bit_length(), split=split,
                               enable=enable, name=reg_name)
             merged.append((_register(m, narrow(total, bound.bit_length()), enable, reg_name),
                            low, bound))
@@ -173,20 +158,14 @@ def _register(m, value, enable, name):
     return reg
 
 
-def _pair(m, a, b, subtract, at, width, *, split, enable, name):
-    """``a + b`` or ``a - b`` (unsigned, the result known to be non-negative and below
-    ``2**width``), with ``b`` zero below bit ``at``: ``a``'s bits there pass, and one carry
-    chain covers the bits from ``at`` up, in one column or, with ``split``, two."""
+def _pair(m, a, b, at, width, *, split, enable, name):
+    """``a + b`` (unsigned, below ``2**width``), with ``b`` zero below bit ``at``: ``a``'s bits
+    there pass, and one carry chain covers the bits from ``at`` up, in one column or, with
+    ``split``, two."""
     chain = width - at
-    x, y = narrow(a[at:], chain), b[at:]
-    if subtract:
-        # a - b = a + ~b + 1, modulo 2**width; above b's own bits ~b is ones.
-        y = ~y[:chain] if len(y) >= chain else \
-            Cat(~y, C((1 << (chain - len(y))) - 1, chain - len(y)))
-    else:
-        y = narrow(y, chain)
+    x, y = narrow(a[at:], chain), narrow(b[at:], chain)
     half = chain // 2 if split else chain
-    low = _carry_add(m, x[:half], y[:half], C(int(subtract), 1), f"{name}_sum")
+    low = x[:half] + y[:half]
     if split:
         staged = _register(m, Cat(low, x[half:], y[half:], narrow(a, at)), enable,
                            f"{name}_low")

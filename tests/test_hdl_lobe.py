@@ -376,8 +376,8 @@ def test_csd_digits():
 @pytest.mark.parametrize("width", [1, 5, 23, 32])
 def test_pipelined_constant_multiply_is_exact(constant, width):
     """Every product exact, at the declared latency, for operands with the top bit set too (a
-    term sign-extended from it would be negative), of digits of both signs and widths narrower
-    than the shifts."""
+    term sign-extended from it would be negative), constants of one to 18 set bits, widths
+    narrower than the shifts, and levels whose chains are cut in halves."""
     from amaranth.hdl import C, Signal
 
     m = Module()
@@ -621,12 +621,12 @@ def test_registered_stall_reset_mid_stream_leaves_no_stale_valid(stalled):
 
 
 def test_long_carry_chains_take_two_columns():
-    """A level whose chain is longer than CHAIN_BITS takes a column more: the 60-bit
-    difference of a 32-bit value times 174947751 (11 signed digits, four levels) is cut in two,
-    and its products stay exact (test_pipelined_constant_multiply_is_exact, width 32)."""
+    """A level whose chain is longer than CHAIN_BITS takes a column more: 174947751 has 18 set
+    bits (five levels), and the sums of a 32-bit value's halves are cut in two; its products
+    stay exact (test_pipelined_constant_multiply_is_exact, width 32)."""
     from fxshade.hdl.constmul import CHAIN_BITS
 
-    assert len(csd_digits(174947751)) == 11
-    assert constant_multiply_latency(174947751, 32) == 4 + 1
+    assert bin(174947751).count("1") == 18
+    assert constant_multiply_latency(174947751, 32) == 5 + 1
     assert constant_multiply_latency(32897, 16) == 2  # chains of 17 bits: none is cut
-    assert 32 + 28 > CHAIN_BITS
+    assert 32 + 28 - 14 > CHAIN_BITS
