@@ -117,7 +117,7 @@ def _round_shift(m, value, shift, width, name, *, carry=None):
         m.d.comb += total.eq(Cat(C(1, 1), value) +
                              Cat(carry, C(1 << (shift - 1) if shift > 0 else 0, len(value))))
         name_unused(m, total[0], f"{name}_carry_in")
-        value, carry = total[1:], None
+        value = total[1:]
         if shift <= 0:
             return narrow(value << -shift, width)
         total = value
