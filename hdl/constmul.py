@@ -78,31 +78,36 @@ def constant_multiply(value, constant):
 CHAIN_BITS = 40
 
 
+def _set_bits(constant):
+    return [shift for shift in range(constant.bit_length()) if constant >> shift & 1]
+
+
 def _plan(constant, width):
-    """The adder tree of :func:`pipelined_constant_multiply`: a list of levels, each
-    ``(ops, split)``, where ``ops`` are ``("pass", i)`` or ``("add", i, j)`` over the previous
-    level's terms (the first level's are the constant's set bits, by increasing shift) and
-    ``split`` says that the level's chains are cut in two halves.
+    """The adder tree of :func:`pipelined_constant_multiply` for a ``width``-bit value: a list
+    of levels, each ``(ops, split)``. ``split`` says that the level's chains are cut in two
+    halves; ``ops`` are, over the previous level's terms (the first level's are the constant's
+    set bits, by increasing shift), ``("pass", i, low, bound)`` or ``("add", i, j, low, bound,
+    at)``: the new term's bits below ``low`` are zero and its value is at most ``bound``; a
+    sum's carry chain starts at bit ``at``, below which only one term has bits.
 
     Neighbours by shift are summed, so that a sum's chain covers only the bits where both can
-    be non-zero. Each term is ``(low, bound)``: its bits below ``low`` are zero, its value at
-    most ``bound``.
+    be non-zero.
     """
     largest = (1 << width) - 1
-    terms = [(shift, largest << shift) for shift in range(constant.bit_length())
-             if constant >> shift & 1]
+    terms = [(shift, largest << shift) for shift in _set_bits(constant)]
     levels = []
     while len(terms) > 1:
-        ops = [("add", k, k + 1) if k + 1 < len(terms) else ("pass", k)
-               for k in range(0, len(terms), 2)]
-        chains, merged = [], []
-        for op in ops:
-            if op[0] == "pass":
-                merged.append(terms[op[1]])
+        ops, chains, merged = [], [], []
+        for k in range(0, len(terms), 2):
+            if k + 1 == len(terms):
+                ops.append(("pass", k, *terms[k]))
+                merged.append(terms[k])
                 continue
-            (la, ba), (lb, bb) = terms[op[1]], terms[op[2]]
-            chains.append((ba + bb).bit_length() - max(la, lb))
-            merged.append((min(la, lb), ba + bb))
+            (la, ba), (lb, bb) = terms[k], terms[k + 1]
+            low, bound, at = min(la, lb), ba + bb, max(la, lb)
+            ops.append(("add", k, k + 1, low, bound, at))
+            chains.append(bound.bit_length() - at)
+            merged.append((low, bound))
         levels.append((ops, max(chains, default=0) > CHAIN_BITS))
         terms = merged
     return levels
@@ -117,7 +122,7 @@ def constant_multiply_latency(constant, width):
 
 def pipelined_constant_multiply(m, value, constant, *, enable, name):
     """``value * constant`` with a register column after each level of an adder tree of the
-    constant's set bits, under the clock enable ``enable``,
+    constant's set bits (:func:`_plan`), under the clock enable ``enable``,
     ``constant_multiply_latency(constant, len(value))`` edges after ``value``. Exact.
 
     Unlike :func:`constant_multiply`, every term is added: the subtraction of canonical
@@ -128,27 +133,23 @@ def pipelined_constant_multiply(m, value, constant, *, enable, name):
     width = len(value) + constant.bit_length()
     if not constant:
         return C(0, max(width, 1))
-    largest = (1 << len(value)) - 1
-    terms = [(value << shift, shift, largest << shift) for shift in range(constant.bit_length())
-             if constant >> shift & 1]
+    terms = [value << shift for shift in _set_bits(constant)]
     for level, (ops, split) in enumerate(_plan(constant, len(value))):
         merged = []
         for index, op in enumerate(ops):
             reg_name = f"{name}_l{level}_{index}"
             if op[0] == "pass":
-                total, low, bound = terms[op[1]]
+                _, i, _, bound = op
+                total = terms[i]
                 if split:
                     total = _register(m, total, enable, f"{reg_name}_wait")
             else:
-                (a, la, ba), (b, lb, bb) = terms[op[1]], terms[op[2]]
-                bound, low = ba + bb, min(la, lb)
-                total = _pair(m, a, b, max(la, lb), bound.bit_length(), split=split,
+                _, i, j, _, bound, at = op
+                total = _pair(m, terms[i], terms[j], at, bound.bit_length(), split=split,
                               enable=enable, name=reg_name)
-            merged.append((_register(m, narrow(total, bound.bit_length()), enable, reg_name),
-                           low, bound))
+            merged.append(_register(m, narrow(total, bound.bit_length()), enable, reg_name))
         terms = merged
-    total, _, _ = terms[0]
-    return narrow(total, width)
+    return narrow(terms[0], width)
 
 
 def _register(m, value, enable, name):
