@@ -1,9 +1,9 @@
 """Multiplication by a constant with shifts and adds: by its canonical signed digits in one
 column, or by its set bits in a pipelined adder tree."""
 
-from amaranth.hdl import C, Cat, Signal
+from amaranth.hdl import C, Cat
 
-from .fixed import name_unused, narrow
+from .fixed import carry_add, narrow, register
 
 __all__ = ["csd_digits", "constant_multiply", "pipelined_constant_multiply",
            "constant_multiply_latency", "CHAIN_BITS"]
@@ -142,21 +142,14 @@ def pipelined_constant_multiply(m, value, constant, *, enable, name):
                 _, i, _, bound = op
                 total = terms[i]
                 if split:
-                    total = _register(m, total, enable, f"{reg_name}_wait")
+                    total = register(m, total, enable, f"{reg_name}_wait")
             else:
                 _, i, j, _, bound, at = op
                 total = _pair(m, terms[i], terms[j], at, bound.bit_length(), split=split,
                               enable=enable, name=reg_name)
-            merged.append(_register(m, narrow(total, bound.bit_length()), enable, reg_name))
+            merged.append(register(m, narrow(total, bound.bit_length()), enable, reg_name))
         terms = merged
     return narrow(terms[0], width)
-
-
-def _register(m, value, enable, name):
-    reg = Signal(len(value), name=name, reset_less=True)
-    with m.If(enable):
-        m.d.sync += reg.eq(value)
-    return reg
 
 
 def _pair(m, a, b, at, width, *, split, enable, name):
@@ -168,23 +161,14 @@ def _pair(m, a, b, at, width, *, split, enable, name):
     half = chain // 2 if split else chain
     low = x[:half] + y[:half]
     if split:
-        staged = _register(m, Cat(low, x[half:], y[half:], narrow(a, at)), enable,
-                           f"{name}_low")
+        staged = register(m, Cat(low, x[half:], y[half:], narrow(a, at)), enable,
+                          f"{name}_low")
         x_high = staged[half + 1:chain + 1]
         y_high = staged[chain + 1:2 * chain - half + 1]
-        high = _carry_add(m, x_high, y_high, staged[half], f"{name}_high")
+        high = carry_add(m, x_high, y_high, staged[half], f"{name}_high")
         low = Cat(staged[:half], high[:chain - half])
         below = staged[2 * chain - half + 1:]
     else:
         low = low[:chain]
         below = narrow(a, at)
     return Cat(below, low)
-
-
-def _carry_add(m, x, y, carry, name):
-    """``x + y + carry`` (``carry`` one bit), ``max(len(x), len(y)) + 1`` bits, by one carry
-    chain: the carry rides as the bit below, paired with a 1."""
-    total = Signal(max(len(x), len(y)) + 2, name=name)
-    m.d.comb += total.eq(Cat(C(1, 1), x) + Cat(carry, y))
-    name_unused(m, total[0], f"{name}_carry_in")
-    return total[1:]

@@ -35,7 +35,7 @@ from fxshade.model.tiling import square_plan
 
 from .constmul import (constant_multiply, constant_multiply_latency,
                        pipelined_constant_multiply)
-from .fixed import name_unused, narrow
+from .fixed import carry_add, narrow, register
 
 __all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency", "fabric_product",
            "fabric_latency", "build_product", "product_latency",
@@ -234,10 +234,7 @@ class Multiplier(wiring.Component):
         return 0 if self._target == "generic" else self.tiles
 
     def _register(self, m, value, name):
-        reg = Signal(value.shape(), name=name, reset_less=True)
-        with m.If(self.en):
-            m.d.sync += reg.eq(value)
-        return reg
+        return register(m, value, self.en, name)
 
     def elaborate(self, platform):
         m = Module()
@@ -308,12 +305,9 @@ class Multiplier(wiring.Component):
         x_high = staged[half + 1:half + 1 + x_bits]
         y_high = staged[half + 1 + x_bits:half + 1 + x_bits + y_bits]
         below = staged[half + 1 + x_bits + y_bits:]
-        # One carry chain: the carry rides as the bit below the high halves, paired with a 1.
-        high = Signal(width - half + 1, name=f"{name}_high")
-        m.d.comb += high.eq(Cat(carry, x_high, C(0, width - half - x_bits))
-                            + Cat(C(1, 1), y_high, C(0, width - half - y_bits)))
-        name_unused(m, high[0], f"{name}_carry_in")
-        return Cat(below, low, high[1:])
+        high = carry_add(m, Cat(y_high, C(0, width - half - y_bits)),
+                         Cat(x_high, C(0, width - half - x_bits)), carry, f"{name}_high")
+        return Cat(below, low, high[:width - half])
 
     def _tile(self, m, a_limb, b_limb, name):
         """One limb product through the MULT18X18D's three register stages and a landing one."""
@@ -523,23 +517,14 @@ def fabric_product(m, a, b, *, enable, name, registered_rows=False):
     # synchronous reset sharing a LUT with the clock enable.
     gated = [a & b[index].replicate(len(a)) for index in range(len(b))]
     if registered_rows:
-        staged = [Signal(len(a), name=f"{name}_row{index}", reset_less=True)
-                  for index in range(len(b))]
-        with m.If(enable):
-            m.d.sync += [reg.eq(row) for reg, row in zip(staged, gated)]
-        gated = staged
+        gated = [register(m, row, enable, f"{name}_row{index}") for index, row in enumerate(gated)]
     rows = [row << index for index, row in enumerate(gated)]
     level = 0
     while len(rows) > 1 or level == 0:
         sums = [rows[i] + rows[i + 1] if i + 1 < len(rows) else rows[i]
                 for i in range(0, len(rows), 2)]
-        rows = []
-        for index, value in enumerate(sums):
-            reg = Signal(min(len(value), width), name=f"{name}_l{level}_{index}",
-                         reset_less=True)
-            with m.If(enable):
-                m.d.sync += reg.eq(narrow(value, len(reg)))
-            rows.append(reg)
+        rows = [register(m, narrow(value, min(len(value), width)), enable,
+                         f"{name}_l{level}_{index}") for index, value in enumerate(sums)]
         level += 1
     assert level + registered_rows == fabric_latency(len(b), registered_rows), (level, len(b))
     return narrow(rows[0], width)

@@ -9,7 +9,7 @@ from amaranth.hdl import C, Cat, Mux, Signal, signed, unsigned
 from fxshade.model.fixed import Rounding
 
 __all__ = ["shape_of", "narrow", "clamp_unit", "requantize", "requantize_difference", "name_unused",
-           "select"]
+           "select", "register", "carry_add"]
 
 
 def shape_of(fmt):
@@ -24,6 +24,25 @@ def name_unused(m, bits, name):
     # exported Verilog has bits that nothing reads.
     unused = Signal(name=f"{name}_unused", attrs={"keep": 1})
     m.d.comb += unused.eq(bits.any())
+
+
+def register(m, value, enable, name):
+    """A register named ``name``, of ``value``'s shape and without reset, that loads ``value``
+    on each clock edge where ``enable`` is high; returned to read."""
+    reg = Signal(value.shape(), name=name, reset_less=True)
+    with m.If(enable):
+        m.d.sync += reg.eq(value)
+    return reg
+
+
+def carry_add(m, x, y, carry, name):
+    """``x + y + carry`` of unsigned values and a one-bit ``carry``, by one carry chain, as
+    ``max(len(x), len(y)) + 1`` bits: the carry rides as the bit below ``y``, paired with a 1
+    below ``x``, so that no second adder takes it. The sum is a signal named ``name``."""
+    total = Signal(max(len(x), len(y)) + 2, name=name)
+    m.d.comb += total.eq(Cat(C(1, 1), x) + Cat(carry, y))
+    name_unused(m, total[0], f"{name}_carry_in")
+    return total[1:]
 
 
 def select(values, index):

@@ -25,7 +25,7 @@ from fxshade.model.rsqrt import RsqrtConfig, reduce
 from fxshade.model.targets import memory_attributes
 
 from .dsp import build_product, product_latency
-from .fixed import name_unused, narrow, select, shape_of
+from .fixed import carry_add, name_unused, narrow, select, shape_of
 from .lobe import columns as lobe_columns, lobe_datapath
 from .pipe import build_stream
 from .stall import stall_latency
@@ -112,12 +112,8 @@ def _round_shift(m, value, shift, width, name, *, carry=None):
     one-bit ``carry``, by one carry chain, as ``width`` bits (the caller guarantees the range);
     the dropped bits are named unused."""
     if carry is not None:
-        # The carry rides as the bit below, paired with a 1.
-        total = Signal(len(value) + 2, name=f"{name}_sum")
-        m.d.comb += total.eq(Cat(C(1, 1), value) +
-                             Cat(carry, C(1 << (shift - 1) if shift > 0 else 0, len(value))))
-        name_unused(m, total[0], f"{name}_carry_in")
-        value = total[1:]
+        value = carry_add(m, value, C(1 << (shift - 1) if shift > 0 else 0, len(value)), carry,
+                          f"{name}_sum")
         if shift <= 0:
             return narrow(value << -shift, width)
         total = value
