@@ -35,7 +35,7 @@ from fxshade.model.tiling import square_plan
 
 from .constmul import (constant_multiply, constant_multiply_latency,
                        pipelined_constant_multiply)
-from .fixed import carry_add, narrow, register
+from .fixed import carry_add, narrow, register, select
 
 __all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency", "fabric_product",
            "fabric_latency", "build_product", "product_latency",
@@ -92,20 +92,25 @@ def multiplier_latency(a_width, b_width, target="generic", input_regs=0, output_
 
 
 def _square_row_levels(rows):
-    """Registered levels of the squarer's fabric part: the gated rows, then their adder tree."""
-    return 1 + (rows - 1).bit_length() if rows else 0
+    """Registered levels of the squarer's fabric part: the gated rows, then their adder tree
+    (one level at least, where ``aL ** 2`` is looked up)."""
+    return 1 + max(1, (rows - 1).bit_length()) if rows else 0
 
 
 def _square_rows(a, rows):
-    """The rows of ``aL (aH 2**(k + 1) + aL)`` for ``a = aH 2**k + aL``, ``k = rows``: row
-    ``i`` (to be shifted by ``i``) is ``aH 2**(k + 1) + aL``, which is wires, where bit ``i``
-    of ``aL`` is set, else 0."""
-    low = a[:rows]
-    wired = Cat(low, C(0, 1), a[rows:])
+    """The rows of ``aH aL`` for ``a = aH 2**k + aL``, ``k = rows``: row ``i`` (to be shifted
+    by ``i``) is ``aH`` where bit ``i`` of ``aL`` is set, else 0."""
+    low, high = a[:rows], a[rows:]
     # An AND with the bit, not a multiplexer to 0: Yosys would make the latter a row
     # register's synchronous reset, which on ECP5 shares a LUT with the stall's clock enable
     # and lengthens the stall's path.
-    return [wired & low[index].replicate(len(a) + 1) for index in range(rows)]
+    return [high & low[index].replicate(len(high)) for index in range(rows)]
+
+
+def _low_square(low):
+    """``aL ** 2``, ``2 len(aL)`` bits, as a table of constants: LUTs, where ``aL * aL`` would
+    be given a DSP block."""
+    return select([C(value * value, 2 * len(low)) for value in range(1 << len(low))], low)
 
 
 def square_latency(width, target="ecp5", split_adders=False):
@@ -352,13 +357,15 @@ class Squarer(Multiplier):
     With ``a = aH 2**k + aL``, ``aH`` the top bits that the block squares and ``aL`` the ``k``
     low bits (:func:`fxshade.model.tiling.square_plan`)::
 
-        a**2 = aH**2 2**(2k) + aL (aH 2**(k + 1) + aL)
+        a**2 = (aH**2 2**(2k) + aL**2) + aH aL 2**(k + 1)
 
-    ``aH 2**(k + 1) + aL`` is ``aH`` above a zero bit above ``aL``: wires. The second term is
-    ``k`` rows, row ``i`` that value shifted by ``i`` where bit ``i`` of ``aL`` is set; the
-    rows are registered before the first adder, then summed by a registered adder tree
-    alongside the block's registers, and the two parts are added in one last registered
-    column (two with ``split_adders``). The result is ``a * a`` exactly.
+    ``aL**2 < 2**(2k)``, so the first term is the block's square beside ``aL**2`` (a table
+    in LUTs): wires. ``aH aL`` is ``k`` rows, row ``i`` ``aH`` shifted by ``i`` where bit
+    ``i`` of ``aL`` is set, so that each carry chain of their sum spans ``aH``'s bits, not
+    the whole operand's; the rows are registered before the first adder, then summed by a
+    registered adder tree alongside the block's registers (``aL**2`` looked up in its first
+    column), and the two terms are added in one last registered column (two with
+    ``split_adders``). The result is ``a * a`` exactly.
 
     Parameters
     ----------
@@ -437,11 +444,16 @@ class Squarer(Multiplier):
             return m
         terms = []
         for index, row in enumerate(_square_rows(self.a, rows)):
-            gated = Signal(width + 1, name=f"row{index}")
+            gated = Signal(width - rows, name=f"row{index}")
             m.d.comb += gated.eq(row)
             terms.append((self._register(m, gated, f"row{index}_reg"), index))
+        # aL ** 2 is looked up from a registered aL, so that no path has both the table and
+        # the carry chain of the rounding before the squarer; it waits with the rows.
+        low = self._register(m, self.a[:rows], "low_reg")
+        low_square = _low_square(low)
         level = 1
-        while len(terms) > 1:
+        # One level at least: the table's own column.
+        while len(terms) > 1 or level == 1:
             summed = []
             for index in range(0, len(terms), 2):
                 if index + 1 == len(terms):
@@ -453,19 +465,24 @@ class Squarer(Multiplier):
                     shift = low_shift
                 summed.append((self._register(m, value, f"rows{level}_{index // 2}"), shift))
             terms = summed
+            low_square = self._register(m, low_square, f"rows{level}_low_square")
             level += 1
+        assert level == self.adder_levels, (level, self.adder_levels)
         value, shift = terms[0]
         # Wait for the block: the rows are ready after `level` columns, its square after
         # ECP5_DSP_LATENCY.
         for index in range(level, ECP5_DSP_LATENCY):
             value = self._register(m, value, f"rows_wait{index}")
-        # aL (aH 2**(k+1) + aL) < 2**(k + width + 1); its low 2k bits are below aH**2 2**(2k).
-        rows_sum = Cat(C(0, shift), value)[:width + rows + 1]
+            low_square = self._register(m, low_square, f"low_square_wait{index}")
+        # a**2 = aH**2 2**(2k) + aL**2 + aH aL 2**(k + 1), and aL**2 < 2**(2k): the first two
+        # are wires side by side; aH aL < 2**(width), its sum with them below 2**(2 width).
+        base = Cat(low_square, square)
+        product_rows = Cat(C(0, shift), value)[:width]
         if self._split_adders:
-            total = self._split_add(m, rows_sum[:2 * rows], rows_sum[2 * rows:], square,
-                                    2 * rows, "sum")
+            total = self._split_add(m, base[:rows + 1], base[rows + 1:], product_rows, rows + 1,
+                                    "sum")
         else:
-            total = Cat(rows_sum[:2 * rows], rows_sum[2 * rows:] + square)
+            total = Cat(base[:rows + 1], base[rows + 1:] + product_rows)
         product = self._register(m, total[:2 * width], "sum")
         m.d.comb += self.p.eq(product)
         return m
@@ -483,17 +500,18 @@ def square_multiplier(width, *, target, behavioural=False, split_adders=False):
 
 def rows_square(a, target):
     """``a * a`` as an Amaranth value, by ``target``'s squarer plan, in one column: the top
-    bits' product left to synthesis (one inferred DSP block) plus the fabric rows
-    ``aL (aH 2**(k + 1) + aL)``; a plain ``a * a`` when the plan has no rows. Exact.
+    bits' product left to synthesis (one inferred DSP block) beside the table of ``aL**2``,
+    plus the fabric rows of ``aH aL 2**(k + 1)`` (:class:`Squarer`); a plain ``a * a`` when the
+    plan has no rows. Exact.
     """
     width = len(a)
     plan = square_plan(width, target)
     if not plan.squarer or not plan.rows:
         return a * a
     high = a[plan.rows:]
-    total = (high * high) << (2 * plan.rows)
+    total = Cat(_low_square(a[:plan.rows]), high * high)
     for index, row in enumerate(_square_rows(a, plan.rows)):
-        total = total + (row << index)
+        total = total + (row << (index + plan.rows + 1))
     return total[:2 * width]
 
 
