@@ -74,11 +74,16 @@ def skid_output(m, en, *, valid, payload, in_ready, out_valid, out_ready, out_pa
     with m.If(en):
         # Loaded whenever the pipeline moves; it counts only when that edge refused the output.
         m.d.sync += skid.eq(payload)
-    m.d.sync += en.eq(out_ready | (en & ~valid))
+    # Whether the buffer holds a sample: ~en, in a register of its own, so that the output
+    # stream's logic is not shared with the enable's next value (which ABC would otherwise
+    # compute from out_valid, one LUT deeper).
+    full = Signal(name=f"{name}_full")
+    moves = out_ready | (en & ~valid)
+    m.d.sync += [en.eq(moves), full.eq(~moves)]
     m.d.comb += [
         in_ready.eq(en),
-        out_valid.eq(valid | ~en),
-        out_payload.eq(Mux(en, payload, skid)),
+        out_valid.eq(valid | full),
+        out_payload.eq(Mux(full, skid, payload)),
     ]
 
 
