@@ -26,7 +26,7 @@ on ``p``; all registers update only while ``en`` is high, so a global-stall pipe
 its stall as ``~en``. The registers have no reset: they carry payload, not valid bits.
 """
 
-from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Signal, unsigned
+from amaranth.hdl import C, Cat, ClockSignal, Instance, Module, Mux, Signal, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -35,11 +35,11 @@ from fxshade.model.tiling import square_plan
 
 from .constmul import (constant_multiply, constant_multiply_latency,
                        pipelined_constant_multiply)
-from .fixed import carry_add, narrow, register, select
+from .fixed import carry_add, narrow, register
 
 __all__ = ["Multiplier", "Squarer", "square_multiplier", "multiplier_latency", "fabric_product",
-           "fabric_latency", "build_product", "product_latency",
-           "square_latency", "rows_square", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
+           "fabric_latency", "build_product", "product_latency", "square_latency",
+           "square_addend_fits", "rows_square", "MULTIPLIER_TARGETS", "ECP5_LIMB_BITS",
            "ECP5_DSP_LATENCY"]
 
 
@@ -91,10 +91,11 @@ def multiplier_latency(a_width, b_width, target="generic", input_regs=0, output_
                      f"not {target!r}")
 
 
-def _square_row_levels(rows):
+def _square_row_levels(rows, sliced=False):
     """Registered levels of the squarer's fabric part: the gated rows, then their adder tree
-    (one level at least, where ``aL ** 2`` is looked up)."""
-    return 1 + max(1, (rows - 1).bit_length()) if rows else 0
+    (one level at least, where ``aL ** 2`` is looked up), then with ``sliced`` the sum of the
+    two slices' trees."""
+    return 1 + max(1, (rows - 1).bit_length()) + bool(sliced) if rows else 0
 
 
 def _square_rows(a, rows):
@@ -108,9 +109,36 @@ def _square_rows(a, rows):
 
 
 def _low_square(low):
-    """``aL ** 2``, ``2 len(aL)`` bits, as a table of constants: LUTs, where ``aL * aL`` would
-    be given a DSP block."""
-    return select([C(value * value, 2 * len(low)) for value in range(1 << len(low))], low)
+    """``aL ** 2``, ``2 len(aL)`` bits, as a table in LUTs, where ``aL * aL`` would be given a
+    DSP block. Each bit is an OR of the codes that set it, not a multiplexer of constants,
+    which Yosys would make a register's synchronous reset (see :func:`_square_rows`)."""
+    codes = range(1 << len(low))
+    return Cat(*(Cat(*(low == code for code in codes if (code * code) >> bit & 1)).any()
+                 for bit in range(2 * len(low))))
+
+
+def _slice_cut(width, rows):
+    """The bit of ``aH`` (``width - rows`` bits) where the sliced squarer cuts it."""
+    return (width - rows + 1) // 2
+
+
+def square_addend_fits(width, target, split_adders, addend):
+    """Whether :func:`square_multiplier` ``(width, ...)`` takes ``addend``, a constant that it
+    adds to the square at no cost: the one-block squarer with sliced rows (``split_adders``),
+    where ``addend`` has no set bit below those of the high slice's rows (it then joins the low
+    slice's carry into the high slice as wires), and the sum stays below ``2**(2 width)``. A
+    rounding's half LSB usually fits."""
+    if isinstance(addend, bool) or not isinstance(addend, int) or addend < 0:
+        raise ValueError(f"addend must be a non-negative int, not {addend!r}")
+    if addend == 0:
+        return True
+    if target not in MULTIPLIER_TARGETS or target == "generic" or not split_adders:
+        return False
+    plan = square_plan(width, target)
+    if not plan.squarer or not plan.rows:
+        return False
+    low_bits = plan.rows + 1 + _slice_cut(width, plan.rows) + plan.rows
+    return addend % (1 << low_bits) == 0 and ((1 << width) - 1) ** 2 + addend < 1 << (2 * width)
 
 
 def square_latency(width, target="ecp5", split_adders=False):
@@ -128,7 +156,8 @@ def square_latency(width, target="ecp5", split_adders=False):
         return multiplier_latency(width, width, target, split_adders=split_adders)
     if not plan.rows:
         return ECP5_DSP_LATENCY
-    return max(ECP5_DSP_LATENCY, _square_row_levels(plan.rows)) + 1 + int(bool(split_adders))
+    return (max(ECP5_DSP_LATENCY, _square_row_levels(plan.rows, split_adders)) + 1
+            + int(bool(split_adders)))
 
 
 def _check_multiplier(a_width, b_width, target, input_regs, output_regs, behavioural,
@@ -314,6 +343,39 @@ class Multiplier(wiring.Component):
                          Cat(x_high, C(0, width - half - x_bits)), carry, f"{name}_high")
         return Cat(below, low, high[:width - half])
 
+    def _select_add(self, m, below, x, y, shift, name):
+        """``Cat(below, x + y)``, ``x + y`` at bit ``shift`` of the product, one cycle later,
+        by carry chains a third of the sum long.
+
+        The low third's sum, the middle third's for either carry into it and the high third's
+        for either carry into it are registered with ``below``; the next column picks the
+        middle third by the low third's carry and the high third by the carry the picked
+        middle third passes on, each bit one LUT (with the F5 multiplexer for the high third).
+        """
+        width = min(max(len(x), len(y)) + 1, self._a_width + self._b_width - shift)
+        x, y = narrow(x, width), narrow(y, width)
+        low_bits, mid_bits = width // 3, 2 * width // 3 - width // 3
+        high_bits = width - low_bits - mid_bits
+        cuts = [(0, low_bits), (low_bits, low_bits + mid_bits), (low_bits + mid_bits, width)]
+        (x_low, y_low), (x_mid, y_mid), (x_high, y_high) = [(x[i:j], y[i:j]) for i, j in cuts]
+        low = x_low + y_low
+        mid = [x_mid + y_mid, carry_add(m, x_mid, y_mid, C(1, 1), f"{name}_mid1")]
+        high = [x_high + y_high, carry_add(m, x_high, y_high, C(1, 1), f"{name}_high1")]
+        staged = self._register(m, Cat(low[:low_bits + 1], mid[0][:mid_bits + 1],
+                                       mid[1][:mid_bits + 1], high[0][:high_bits],
+                                       high[1][:high_bits], below), f"{name}_select")
+        fields = []
+        at = 0
+        for bits in (low_bits + 1, mid_bits + 1, mid_bits + 1, high_bits, high_bits,
+                     len(below)):
+            fields.append(staged[at:at + bits])
+            at += bits
+        low, mid0, mid1, high0, high1, below = fields
+        carry_mid = low[low_bits]
+        carry_high = Mux(carry_mid, mid1[mid_bits], mid0[mid_bits])
+        return Cat(below, low[:low_bits], Mux(carry_mid, mid1[:mid_bits], mid0[:mid_bits]),
+                   Mux(carry_high, high1, high0))
+
     def _tile(self, m, a_limb, b_limb, name):
         """One limb product through the MULT18X18D's three register stages and a landing one."""
         width = len(a_limb) + len(b_limb)
@@ -390,7 +452,7 @@ class Squarer(Multiplier):
     """
 
     def __new__(cls, width, *, target="ecp5", behavioural=False, split_adders=False,
-                **kwargs):
+                addend=0, **kwargs):
         _check_multiplier(width, width, target, 0, 0, behavioural, split_adders)
         if target == "generic":
             raise ValueError("target must name DSP blocks for a Squarer, not 'generic' (the "
@@ -398,14 +460,19 @@ class Squarer(Multiplier):
         if not square_plan(width, target).squarer:
             raise ValueError(f"a {width}-bit square does not fit one {target} DSP block and "
                              f"its fabric rows; use square_multiplier()")
+        if not square_addend_fits(width, target, split_adders, addend):
+            raise ValueError(f"addend {addend} does not fit the {width}-bit squarer's rows "
+                             f"(split_adders={split_adders}): see square_addend_fits()")
         return wiring.Component.__new__(cls, **kwargs)
 
-    def __init__(self, width, *, target="ecp5", behavioural=False, split_adders=False):
+    def __init__(self, width, *, target="ecp5", behavioural=False, split_adders=False,
+                 addend=0):
         self._a_width = self._b_width = width
         self._target = target
         self._input_regs = self._output_regs = 0
         self._behavioural = behavioural
         self._split_adders = split_adders
+        self._addend = addend
         self._plan = square_plan(width, target)
         wiring.Component.__init__(self, {
             "en": In(1),
@@ -424,7 +491,7 @@ class Squarer(Multiplier):
 
     @property
     def adder_levels(self):
-        return _square_row_levels(self._plan.rows)
+        return _square_row_levels(self._plan.rows, self._split_adders)
 
     @property
     def latency(self):
@@ -442,17 +509,59 @@ class Squarer(Multiplier):
         if not rows:
             m.d.comb += self.p.eq(square)
             return m
-        terms = []
-        for index, row in enumerate(_square_rows(self.a, rows)):
-            gated = Signal(width - rows, name=f"row{index}")
-            m.d.comb += gated.eq(row)
-            terms.append((self._register(m, gated, f"row{index}_reg"), index))
+        # With split_adders, aH is cut in two slices whose rows are summed apart, so that each
+        # chain spans half of aH; one more column adds the low slice's bits above the cut into
+        # the high slice's sum.
+        cut = _slice_cut(width, rows) if self._split_adders else width - rows
+        slices = [(0, cut)] + ([(cut, width - rows)] if self._split_adders else [])
+        sums = []
+        for low_bit, high_bit in slices:
+            terms = []
+            for index, row in enumerate(_square_rows(self.a, rows)):
+                name = f"row{index}" if len(slices) == 1 else f"row{index}_b{low_bit}"
+                gated = Signal(high_bit - low_bit, name=name)
+                m.d.comb += gated.eq(row[low_bit:high_bit])
+                terms.append((self._register(m, gated, f"{name}_reg"), index))
+            sums.append(self._sum_rows(m, terms, "rows" if len(slices) == 1 else
+                                       f"rows_b{low_bit}"))
         # aL ** 2 is looked up from a registered aL, so that no path has both the table and
         # the carry chain of the rounding before the squarer; it waits with the rows.
-        low = self._register(m, self.a[:rows], "low_reg")
-        low_square = _low_square(low)
+        low_square = _low_square(self._register(m, self.a[:rows], "low_reg"))
+        for level in range(1, self.adder_levels):
+            low_square = self._register(m, low_square, f"rows{level}_low_square")
+        # The addend, at the rows' bit 0 (the product's bit k + 1), joins the low slice's bits
+        # above the cut (aL's k bits wide at most) as wires: square_addend_fits.
+        addend = self._addend >> (rows + 1)
+        if len(slices) == 1:
+            value = sums[0]
+        else:
+            carried = Cat(narrow(sums[0][cut:], rows), C(addend >> (cut + rows)))
+            value = self._register(m, Cat(sums[0][:cut], sums[1] + carried), "rows_merge")
+        # The rows are ready after `adder_levels` columns, the block's square after
+        # ECP5_DSP_LATENCY: the earlier waits for the later.
+        for index in range(self.adder_levels, ECP5_DSP_LATENCY):
+            value = self._register(m, value, f"rows_wait{index}")
+            low_square = self._register(m, low_square, f"low_square_wait{index}")
+        for index in range(ECP5_DSP_LATENCY, self.adder_levels):
+            square = self._register(m, square, f"square_wait{index}")
+        # a**2 = aH**2 2**(2k) + aL**2 + aH aL 2**(k + 1), and aL**2 < 2**(2k): the first two
+        # are wires side by side; aH aL < 2**(width), its sum with them below 2**(2 width).
+        base = Cat(low_square, square)
+        rows_bound = ((1 << (width - rows)) - 1) * ((1 << rows) - 1) + addend
+        product_rows = narrow(value, rows_bound.bit_length())
+        if self._split_adders:
+            total = self._select_add(m, base[:rows + 1], base[rows + 1:], product_rows,
+                                     rows + 1, "sum")
+        else:
+            total = Cat(base[:rows + 1], base[rows + 1:] + product_rows)
+        product = self._register(m, narrow(total, len(self.p)), "sum")
+        m.d.comb += self.p.eq(product)
+        return m
+
+    def _sum_rows(self, m, terms, name):
+        """The sum of ``terms`` (``(row, shift)``, the first at shift 0) by a binary tree with
+        a register after each level, one level at least (the table's column)."""
         level = 1
-        # One level at least: the table's own column.
         while len(terms) > 1 or level == 1:
             summed = []
             for index in range(0, len(terms), 2):
@@ -463,37 +572,25 @@ class Squarer(Multiplier):
                     gap = high_shift - low_shift
                     value = Cat(lower[:gap], lower[gap:] + upper)
                     shift = low_shift
-                summed.append((self._register(m, value, f"rows{level}_{index // 2}"), shift))
+                summed.append((self._register(m, value, f"{name}{level}_{index // 2}"), shift))
             terms = summed
-            low_square = self._register(m, low_square, f"rows{level}_low_square")
             level += 1
-        assert level == self.adder_levels, (level, self.adder_levels)
         value, shift = terms[0]
-        # Wait for the block: the rows are ready after `level` columns, its square after
-        # ECP5_DSP_LATENCY.
-        for index in range(level, ECP5_DSP_LATENCY):
-            value = self._register(m, value, f"rows_wait{index}")
-            low_square = self._register(m, low_square, f"low_square_wait{index}")
-        # a**2 = aH**2 2**(2k) + aL**2 + aH aL 2**(k + 1), and aL**2 < 2**(2k): the first two
-        # are wires side by side; aH aL < 2**(width), its sum with them below 2**(2 width).
-        base = Cat(low_square, square)
-        product_rows = Cat(C(0, shift), value)[:width]
-        if self._split_adders:
-            total = self._split_add(m, base[:rows + 1], base[rows + 1:], product_rows, rows + 1,
-                                    "sum")
-        else:
-            total = Cat(base[:rows + 1], base[rows + 1:] + product_rows)
-        product = self._register(m, total[:2 * width], "sum")
-        m.d.comb += self.p.eq(product)
-        return m
+        assert shift == 0 and level == _square_row_levels(self._plan.rows), (shift, level)
+        return value
 
 
-def square_multiplier(width, *, target, behavioural=False, split_adders=False):
+def square_multiplier(width, *, target, behavioural=False, split_adders=False, addend=0):
     """The squarer of ``width`` bits that ``target``'s plan calls for: a :class:`Squarer`, or
     a tiled :class:`Multiplier` (whose ``b`` the caller ties to ``a``) when the square does not
-    fit one block and its rows. Its ``latency`` is :func:`square_latency`."""
+    fit one block and its rows. Its ``latency`` is :func:`square_latency`. A non-zero
+    ``addend`` needs the :class:`Squarer` (:func:`square_addend_fits`)."""
     if target != "generic" and square_plan(width, target).squarer:
-        return Squarer(width, target=target, behavioural=behavioural, split_adders=split_adders)
+        return Squarer(width, target=target, behavioural=behavioural, split_adders=split_adders,
+                       addend=addend)
+    if addend:
+        raise ValueError(f"a {width}-bit square on {target!r} is a tiled product, which takes "
+                         f"no addend")
     return Multiplier(width, width, target=target, behavioural=behavioural,
                       split_adders=split_adders)
 
@@ -565,21 +662,25 @@ def product_latency(spec, pipeline):
 
 
 def build_product(m, spec, a, b=None, *, mapping, enable, behavioural=False, split_adders=False,
-                  name):
+                  addend=0, name):
     """The multiplication ``spec`` (a :class:`~fxshade.model.config.Multiplication`) of ``a``
     and ``b`` (None for a product by the record's constant), built as the multiplier mapping
-    ``mapping`` calls for.
+    ``mapping`` calls for, plus the constant ``addend`` of a square where
+    :func:`square_addend_fits` (else ``addend`` must be 0).
 
     Returns
     -------
     value : Value
-        The exact unsigned product.
+        The exact unsigned product (plus ``addend``).
     latency : int
         Enabled clock edges from the operands to ``value``: 0 for a combinational product (a
         constant's shifts and adds, fabric rows, an inferred product), else that of the DSP
         multiplier, added to ``m`` as the submodule ``name`` under the clock enable ``enable``.
     """
     assert len(a) == spec.a_width, (name, len(a), spec)
+    if addend and not (spec.square and spec.variable and mapping not in PLAIN_MAPPINGS
+                       and square_addend_fits(len(a), mapping, split_adders, addend)):
+        raise ValueError(f"{name}: the addend {addend} does not fit this product's build")
     if not spec.variable:
         assert b is None, name
         if split_adders:
@@ -598,7 +699,7 @@ def build_product(m, spec, a, b=None, *, mapping, enable, behavioural=False, spl
     if spec.square:
         # One DSP block and fabric rows where the target's plan allows it.
         multiplier = square_multiplier(len(a), target=mapping, behavioural=behavioural,
-                                       split_adders=split_adders)
+                                       split_adders=split_adders, addend=addend)
     else:
         multiplier = Multiplier(len(a), len(b), target=mapping, behavioural=behavioural,
                                 split_adders=split_adders)

@@ -9,9 +9,10 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from fxshade.model.config import DatapathConfig
+from fxshade.model.fixed import Rounding
 from fxshade.model.targets import memory_attributes
 
-from .dsp import build_product, product_latency
+from .dsp import build_product, product_latency, square_addend_fits
 from .fixed import clamp_unit, narrow, requantize, requantize_difference, shape_of
 from .pipe import build_stream
 from .stall import stall_latency
@@ -178,7 +179,7 @@ def lobe_datapath(m, pipe, config, *, cos, n, behavioural_dsp=False, prefix=""):
     # built as its record says (two variables, or a variable by the record's constant).
     inventory = list(config.multiplications())
 
-    def multiply(values, name, product, key):
+    def multiply(values, name, product, key, addend=0):
         # `product(values, times)` -> the live values after the multiplication `name`,
         # whose result is `key`; `times(a, b)` multiplies two variables, `times(a)` a
         # variable by the constant of the record.
@@ -193,7 +194,7 @@ def lobe_datapath(m, pipe, config, *, cos, n, behavioural_dsp=False, prefix=""):
             value, dsp_latency = build_product(m, spec, a, b, mapping=pipeline.multiplier,
                                                enable=enable(), behavioural=behavioural_dsp,
                                                split_adders=pipeline.split_adders,
-                                               name=f"{prefix}{name}")
+                                               addend=addend, name=f"{prefix}{name}")
             return value
         values = product(dict(values), times)
         if dsp_latency:
@@ -248,15 +249,25 @@ def lobe_datapath(m, pipe, config, *, cos, n, behavioural_dsp=False, prefix=""):
         if every:
             live = register(live, "t" if index == 0 else f"square{index - 1}")
 
+        # A rounding's half LSB is added by the squarer where its rows take it, which leaves
+        # the re-quantization a truncation: no carry chain between two squarers.
+        full = config.square_product_format(index)
+        shift = full.frac_bits - stage.fmt.frac_bits
+        half = 1 << (shift - 1) if shift > 0 and \
+            Rounding.parse(stage.rounding) is Rounding.NEAREST else 0
+        spec = inventory[0]
+        if not (spec.square and square_addend_fits(spec.a_width, pipeline.multiplier,
+                                                   pipeline.split_adders, half)):
+            half = 0
+
         def square(values, times, index=index):
             x = values.pop("s")
-            values["square_full"] = narrow(times(x, x),
-                                           config.square_product_format(index).word_bits)
+            values["square_full"] = narrow(times(x, x), full.word_bits)
             return values
-        live = multiply(live, f"mul_square{index}", square, "square_full")
-        live["s"] = requantize(m, live.pop("square_full"),
-                               config.square_product_format(index).frac_bits, stage.fmt,
-                               stage.rounding, name=f"square{index}")
+        live = multiply(live, f"mul_square{index}", square, "square_full", addend=half)
+        live["s"] = requantize(m, live.pop("square_full"), full.frac_bits, stage.fmt,
+                               Rounding.TRUNCATE if half else stage.rounding,
+                               name=f"square{index}")
     frac = config.squares[-1].fmt.frac_bits
 
     # Optional normalization y (n + A) (1/B), exact until the output rounding.

@@ -1,6 +1,8 @@
 """The multipliers and squarers with a declared latency: generic, ECP5 and iCE40 mappings."""
 
+import gc
 import random
+import warnings
 
 import pytest
 from amaranth.hdl import Module
@@ -86,8 +88,50 @@ def test_multiplier_split_adders_adds_one_cycle_with_a_tree():
 def test_squarer_is_exact_on_one_block(width, split_adders):
     """One DSP block for the top bits, fabric rows for the rest: a * a, bit for bit, at the
     declared latency, and holding still while en is low."""
-    from fxshade.hdl.dsp import Squarer, square_latency
-    squarer = Squarer(width, behavioural=True, split_adders=split_adders)
+    from fxshade.hdl.dsp import Squarer
+    _check_squarer(Squarer(width, behavioural=True, split_adders=split_adders), width,
+                   split_adders, 0)
+
+
+@pytest.mark.parametrize("width, addend", [(21, 1 << 20), (23, 1 << 22), (23, 3 << 20),
+                                           (26, 1 << 26)])
+def test_squarer_adds_a_fitting_addend(width, addend):
+    """A rounding's half LSB, added where the sliced rows have room: a * a + addend."""
+    from fxshade.hdl.dsp import Squarer, square_addend_fits
+    assert square_addend_fits(width, "ecp5", True, addend)
+    _check_squarer(Squarer(width, behavioural=True, split_adders=True, addend=addend), width,
+                   True, addend)
+
+
+def test_square_addend_fits_only_where_the_rows_have_room():
+    from fxshade.hdl.dsp import Squarer, build_product, square_addend_fits, square_multiplier
+    assert square_addend_fits(23, "ecp5", False, 0)
+    assert not square_addend_fits(23, "ecp5", False, 1 << 22)  # unsliced rows
+    assert not square_addend_fits(23, "ecp5", True, 1 << 19)   # below the high slice's rows
+    assert not square_addend_fits(18, "ecp5", True, 1 << 22)   # no rows
+    assert not square_addend_fits(20, "ecp5", True, 1 << 39)   # the sum passes 2**40
+    for target in ("generic", "ice40", "xilinx"):
+        assert not square_addend_fits(23, target, True, 1 << 22)
+    with pytest.raises(ValueError, match="addend must be a non-negative int"):
+        square_addend_fits(23, "ecp5", True, -1)
+    with pytest.raises(ValueError, match="addend 524288 does not fit the 23-bit squarer"):
+        Squarer(23, split_adders=True, addend=1 << 19)
+    with pytest.raises(ValueError, match="takes no addend"):
+        square_multiplier(27, target="ecp5", split_adders=True, addend=1 << 30)
+    from amaranth.hdl import Signal
+    from fxshade.model.config import Multiplication
+    spec = Multiplication("mul", 23, 23, None, square=True)
+    with warnings.catch_warnings():
+        # The module is refused before anything is added to it, and dropped unused.
+        warnings.simplefilter("ignore")
+        with pytest.raises(ValueError, match="mul: the addend 4194304 does not fit"):
+            build_product(Module(), spec, Signal(23), Signal(23), mapping="generic", enable=1,
+                          addend=1 << 22, name="mul")
+        gc.collect()
+
+
+def _check_squarer(squarer, width, split_adders, addend):
+    from fxshade.hdl.dsp import square_latency
     assert squarer.dsp_blocks == 1 and squarer.latency == square_latency(width, "ecp5",
                                                                          split_adders)
     rng = random.Random(width)
@@ -111,7 +155,8 @@ def test_squarer_is_exact_on_one_block(width, split_adders):
     sim.add_testbench(testbench)
     sim.run()
     latency = squarer.latency
-    assert observed[latency - 1:] == [v * v for v in fed[:len(observed) - latency + 1]]
+    assert observed[latency - 1:] == [v * v + addend
+                                      for v in fed[:len(observed) - latency + 1]]
 
 
 def test_square_multiplier_falls_back_to_a_tiled_product():

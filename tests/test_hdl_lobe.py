@@ -630,3 +630,16 @@ def test_long_carry_chains_take_two_columns():
     assert constant_multiply_latency(174947751, 32) == 5 + 1
     assert constant_multiply_latency(32897, 16) == 2  # chains of 17 bits: none is cut
     assert 32 + 28 - 14 > CHAIN_BITS
+
+
+def test_squarers_add_the_rounding_half_with_split_adders():
+    """With the ECP5 squarers' sliced rows (``split_adders``), each squaring's half LSB is
+    added by the squarer, so no rounding adder sits between two squarers; without, the
+    re-quantization rounds."""
+    from amaranth.back import rtlil
+    split = rtlil.convert(LobeUnit(DatapathConfig(
+        pipeline=Pipeline(multiplier="ecp5", split_adders=True))))
+    plain = rtlil.convert(LobeUnit(DatapathConfig(pipeline=Pipeline(multiplier="ecp5"))))
+    for index in range(4):
+        assert f"square{index}_rounded" not in split
+        assert f"square{index}_rounded" in plain
