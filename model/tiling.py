@@ -5,10 +5,10 @@ A product of two variables is cut into limbs of the DSP block's unsigned operand
 (:attr:`fxshade.model.targets.Target.dsp_widths`), one block per pair of limbs. A square is
 cheaper: with ``a = aH 2**k + aL`` and ``aL < 2**k``,
 
-    a**2 = aH**2 2**(2k) + aL (aH 2**(k + 1) + aL)
+    a**2 = (aH**2 2**(2k) + aL**2) + aH aL 2**(k + 1)
 
-and the second factor is only wires (``aH`` above a zero bit above ``aL``), so the second term
-is ``k`` gated copies of it, rows summed in the fabric. A square of up to
+and ``aL**2 < 2**(2k)``, so the first term is the block's square beside a small table: wires.
+The second term is ``k`` gated copies of ``aH``, rows summed in the fabric. A square of up to
 ``dsp_width + fabric_rows`` bits then takes one block for ``aH**2`` (``aH`` the top
 ``dsp_width`` bits) and ``k`` fabric rows; a wider one is tiled as a product. The identity is
 exact: the squarer's output equals ``a * a`` bit for bit. (Squarer symmetry and tilings onto
@@ -23,8 +23,8 @@ from .targets import target as _target
 __all__ = ["FABRIC_ROWS", "SquarePlan", "square_plan", "product_dsp_blocks", "dsp_blocks"]
 
 
-#: The most low bits a square leaves to fabric rows (each row is a gated copy of
-#: ``aH 2**(k + 1) + aL``, ``width + 1`` bits): more rows cost more LUTs than a block saves.
+#: The most low bits a square leaves to fabric rows (each row is a gated copy of ``aH``, and
+#: ``aL**2`` a table of ``2**k`` entries): more rows cost more LUTs than a block saves.
 FABRIC_ROWS = 8
 
 
