@@ -194,3 +194,52 @@ def test_ecp5_multiplier_beats_the_inferred_one(tmp_path):
                                   tmp_path / dsp, progress=lambda _: None)
     assert results["ecp5"].dsps == results["generic"].dsps == 1
     assert results["ecp5"].fmax_mhz > 1.5 * results["generic"].fmax_mhz
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("target", ["ecp5", "ice40"])
+def test_seed_sweep_places_the_same_netlist_again(tmp_path, target):
+    from fxshade.sim.synthesis.synth import place_and_route_seeds
+    device = default_device(target)
+    result = synthesize(small_verilog(), "small", device, tmp_path, seed=1,
+                        progress=lambda _: None)
+    fmax = place_and_route_seeds(result, device, [1, 2, 3], jobs=2, progress=lambda _: None)
+    assert list(fmax) == [1, 2, 3]
+    # The same seed and netlist give the same placement, so the same figure.
+    assert fmax[1] == result.fmax_mhz
+    assert all(value > 20 for value in fmax.values())
+    assert (tmp_path / "seed3" / "nextpnr.log").exists()
+
+
+def test_seed_sweep_needs_a_placed_result(tmp_path):
+    from fxshade.sim.synthesis.synth import place_and_route_seeds
+    device = default_device("ecp5")
+    result = synthesize(small_verilog(), "small", device, tmp_path, place_and_route=False,
+                        progress=lambda _: None)
+    with pytest.raises(ValueError, match="needs a placed result"):
+        place_and_route_seeds(result, device, [1, 2])
+
+
+def test_seeds_are_parsed_and_summarized():
+    from fxshade.sim.cli.synth import parse_seeds, seed_summary
+    assert parse_seeds("1-4") == [1, 2, 3, 4]
+    assert parse_seeds("3, 1,7-8") == [3, 1, 7, 8]
+    for text in ("0-2", "1,1", "a", "2-x", ""):
+        with pytest.raises(ValueError, match="--seeds must list"):
+            parse_seeds(text)
+    summary = seed_summary({1: 280.0, 2: 300.0, 3: 290.0, 4: 300.0})
+    assert summary == {"fmax_mhz": {"1": 280.0, "2": 300.0, "3": 290.0, "4": 300.0},
+                       "min": 280.0, "median": 295.0, "max": 300.0, "best_seed": 2}
+    assert seed_summary({5: 250.0})["median"] == 250.0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--seeds", "1-3", "--no-pnr"], "--seeds needs place and route; drop --no-pnr"),
+    (["--seeds", "1-3", "--target", "xilinx"], "which xilinx does not run (Yosys only)"),
+    (["--seeds", "1-3", "--jobs", "0"], "--jobs must be an int >= 1, not 0"),
+    (["--seeds", "2,2"], "--seeds must list distinct seeds >= 1, not '2,2'"),
+])
+def test_synth_refuses_a_sweep_it_cannot_run(argv, message, capsys):
+    from fxshade.sim.cli import main
+    assert main(["synth", *argv]) == 2
+    assert message in capsys.readouterr().err
