@@ -597,18 +597,23 @@ def square_multiplier(width, *, target, behavioural=False, split_adders=False, a
 
 def rows_square(a, target):
     """``a * a`` as an Amaranth value, by ``target``'s squarer plan, in one column: the top
-    bits' product left to synthesis (one inferred DSP block) beside the table of ``aL**2``,
-    plus the fabric rows of ``aH aL 2**(k + 1)`` (:class:`Squarer`); a plain ``a * a`` when the
-    plan has no rows. Exact.
+    bits' product left to synthesis (one inferred DSP block) plus the fabric rows
+    ``aL (aH 2**(k + 1) + aL)``, row ``i`` the wires ``aH``, a zero bit, ``aL`` where bit ``i``
+    of ``aL`` is set; a plain ``a * a`` when the plan has no rows. Exact.
+
+    Unlike :class:`Squarer`, no table of ``aL**2``: in one column it would be a LUT before the
+    first carry chain.
     """
     width = len(a)
     plan = square_plan(width, target)
     if not plan.squarer or not plan.rows:
         return a * a
-    high = a[plan.rows:]
-    total = Cat(_low_square(a[:plan.rows]), high * high)
-    for index, row in enumerate(_square_rows(a, plan.rows)):
-        total = total + (row << (index + plan.rows + 1))
+    low, high = a[:plan.rows], a[plan.rows:]
+    wired = Cat(low, C(0, 1), high)
+    total = (high * high) << (2 * plan.rows)
+    for index in range(plan.rows):
+        # An AND with the bit, as in _square_rows.
+        total = total + ((wired & low[index].replicate(len(wired))) << index)
     return total[:2 * width]
 
 
