@@ -98,20 +98,25 @@ def _square_row_levels(rows, sliced=False):
     return 1 + max(1, (rows - 1).bit_length()) + bool(sliced) if rows else 0
 
 
+def _gated_rows(value, bits):
+    """``value`` where each bit of ``bits`` is set, else 0: one row per bit, low bit first.
+
+    An AND with the bit, not a multiplexer to 0: Yosys would make the latter a row register's
+    synchronous reset, which on ECP5 shares a LUT with the stall's clock enable and lengthens
+    the stall's path."""
+    return [value & bit.replicate(len(value)) for bit in bits]
+
+
 def _square_rows(a, rows):
     """The rows of ``aH aL`` for ``a = aH 2**k + aL``, ``k = rows``: row ``i`` (to be shifted
     by ``i``) is ``aH`` where bit ``i`` of ``aL`` is set, else 0."""
-    low, high = a[:rows], a[rows:]
-    # An AND with the bit, not a multiplexer to 0: Yosys would make the latter a row
-    # register's synchronous reset, which on ECP5 shares a LUT with the stall's clock enable
-    # and lengthens the stall's path.
-    return [high & low[index].replicate(len(high)) for index in range(rows)]
+    return _gated_rows(a[rows:], a[:rows])
 
 
 def _low_square(low):
     """``aL ** 2``, ``2 len(aL)`` bits, as a table in LUTs, where ``aL * aL`` would be given a
     DSP block. Each bit is an OR of the codes that set it, not a multiplexer of constants,
-    which Yosys would make a register's synchronous reset (see :func:`_square_rows`)."""
+    which Yosys would make a register's synchronous reset (see :func:`_gated_rows`)."""
     codes = range(1 << len(low))
     return Cat(*(Cat(*(low == code for code in codes if (code * code) >> bit & 1)).any()
                  for bit in range(2 * len(low))))
@@ -349,8 +354,8 @@ class Multiplier(wiring.Component):
 
         The low third's sum, the middle third's for either carry into it and the high third's
         for either carry into it are registered with ``below``; the next column picks the
-        middle third by the low third's carry and the high third by the carry the picked
-        middle third passes on, each bit one LUT (with the F5 multiplexer for the high third).
+        middle third by the low third's carry (a LUT a bit) and the high third by the carry
+        the picked middle third passes on (a LUT of the three carries, then a LUT a bit).
         """
         width = min(max(len(x), len(y)) + 1, self._a_width + self._b_width - shift)
         x, y = narrow(x, width), narrow(y, width)
@@ -426,8 +431,13 @@ class Squarer(Multiplier):
     ``i`` of ``aL`` is set, so that each carry chain of their sum spans ``aH``'s bits, not
     the whole operand's; the rows are registered before the first adder, then summed by a
     registered adder tree alongside the block's registers (``aL**2`` looked up in its first
-    column), and the two terms are added in one last registered column (two with
-    ``split_adders``). The result is ``a * a`` exactly.
+    column), and the two terms are added in one last registered column. The result is
+    ``a * a + addend`` exactly.
+
+    With ``split_adders`` every chain spans about a third of the square or less: ``aH`` is
+    cut in two slices whose rows are summed apart, joined in one more column (where
+    ``addend`` comes in as wires); and the last sum is three chains of a third, the upper two
+    for either carry into them, chosen in a column of their own.
 
     Parameters
     ----------
@@ -440,7 +450,11 @@ class Squarer(Multiplier):
     behavioural : bool
         Build the block's register structure from Amaranth arithmetic, for simulation.
     split_adders : bool
-        The last sum in two registered halves (one cycle more).
+        The sliced rows and the carry-selected last sum (two cycles more, one where the block
+        is slower than the rows).
+    addend : int
+        A constant added to the square (a rounding's half LSB), where
+        :func:`square_addend_fits`; 0 otherwise.
 
     Members
     -------
@@ -448,7 +462,7 @@ class Squarer(Multiplier):
         Clock enable of every register.
     a : ``In(unsigned(width))``
     p : ``Out(unsigned(2 * width))``
-        ``a * a``, ``latency`` enabled clock edges after ``a``.
+        ``a * a + addend``, ``latency`` enabled clock edges after ``a``.
     """
 
     def __new__(cls, width, *, target="ecp5", behavioural=False, split_adders=False,
@@ -609,11 +623,9 @@ def rows_square(a, target):
     if not plan.squarer or not plan.rows:
         return a * a
     low, high = a[:plan.rows], a[plan.rows:]
-    wired = Cat(low, C(0, 1), high)
     total = (high * high) << (2 * plan.rows)
-    for index in range(plan.rows):
-        # An AND with the bit, as in _square_rows.
-        total = total + ((wired & low[index].replicate(len(wired))) << index)
+    for index, row in enumerate(_gated_rows(Cat(low, C(0, 1), high), low)):
+        total = total + (row << index)
     return total[:2 * width]
 
 
@@ -633,9 +645,7 @@ def fabric_product(m, a, b, *, enable, name, registered_rows=False):
     With ``registered_rows`` the gated rows are registered before the first adder, so that
     no path has both the gates (and the operands' fan-out to them) and a carry chain."""
     width = len(a) + len(b)
-    # An AND with the bit, not a multiplexer to 0, which Yosys would make a register's
-    # synchronous reset sharing a LUT with the clock enable.
-    gated = [a & b[index].replicate(len(a)) for index in range(len(b))]
+    gated = _gated_rows(a, b)
     if registered_rows:
         gated = [register(m, row, enable, f"{name}_row{index}") for index, row in enumerate(gated)]
     rows = [row << index for index, row in enumerate(gated)]
