@@ -111,16 +111,13 @@ def _round_shift(m, value, shift, width, name, *, carry=None):
     """``(value + carry + 2**(shift - 1)) >> shift`` of an unsigned value and an optional
     one-bit ``carry``, by one carry chain, as ``width`` bits (the caller guarantees the range);
     the dropped bits are named unused."""
+    half = 1 << (shift - 1) if shift > 0 else 0
     if carry is not None:
-        value = carry_add(m, value, C(1 << (shift - 1) if shift > 0 else 0, len(value)), carry,
-                          f"{name}_sum")
-        if shift <= 0:
-            return narrow(value << -shift, width)
-        total = value
-    elif shift <= 0:
-        return narrow(value << -shift, width)
+        total = carry_add(m, value, C(half, len(value)), carry, f"{name}_sum")
     else:
-        total = value + (1 << (shift - 1))
+        total = value + half if half else value
+    if shift <= 0:
+        return narrow(total << -shift, width)
     name_unused(m, total[:shift], name)
     if len(total) > shift + width:
         name_unused(m, total[shift + width:], f"{name}_high")
