@@ -11,6 +11,7 @@ that a sweep resumes where it stopped.
 import sys
 
 from fxshade.model.targets import TARGETS
+from fxshade.sim.cli.options import check_jobs
 
 HELP = ("sweep a design's widths and options, measure error and cost per point, and plot "
         "the Pareto frontier (locally or on a Dask cluster)")
@@ -96,8 +97,7 @@ def _check_args(args):
         low = 1 if name == "points" else 0
         if value < low:
             raise ValueError(f"--{name.replace('_', '-')} must be an int >= {low}, not {value}")
-    if args.jobs is not None and args.jobs < 1:
-        raise ValueError(f"--jobs must be an int >= 1, not {args.jobs}")
+    check_jobs(args.jobs)
     if args.scheduler is not None and "://" not in args.scheduler:
         raise ValueError(f"--scheduler must be an address such as tcp://HOST:PORT, not "
                          f"{args.scheduler!r}")

@@ -195,6 +195,12 @@ def check_frequency(freq_mhz, flag="--freq"):
         raise ValueError(f"{flag} must be a frequency in MHz in (0, 10000], not {freq_mhz:g}")
 
 
+def check_jobs(jobs, flag="--jobs"):
+    """Refuse a number of worker processes below 1 (None, the default, passes)."""
+    if jobs is not None and jobs < 1:
+        raise ValueError(f"{flag} must be an int >= 1, not {jobs}")
+
+
 def config_from_args(args):
     """The configuration that ``--config`` and the width flags describe.
 

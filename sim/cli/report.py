@@ -2,7 +2,7 @@
 
 import os
 
-from fxshade.sim.cli.options import add_config_arguments, config_from_args
+from fxshade.sim.cli.options import add_config_arguments, check_jobs, config_from_args
 from fxshade.sim.files import check_not_inputs, check_output_folder
 
 HELP = ("write an offline HTML report (error, energy, error against bit width, rendered "
@@ -29,8 +29,7 @@ def add_arguments(parser):
 def run(args):
     from fxshade.sim.reports.report import ReportPlan, build_report, output_files
     config = config_from_args(args)
-    if args.jobs is not None and args.jobs < 1:
-        raise ValueError(f"--jobs must be an int >= 1, not {args.jobs}")
+    check_jobs(args.jobs)
     plan = ReportPlan(quick=args.quick, grid=args.grid)
     check_output_folder(args.output, "--output")
     check_not_inputs([("--output", path) for path in output_files(args.output, plan)],

@@ -1,10 +1,12 @@
 """``fxshade synth``: synthesize a design for an FPGA and report its cost and Fmax."""
 
 import json
+import statistics
 import sys
 import tempfile
 
-from fxshade.sim.cli.options import add_config_arguments, check_frequency, config_from_args
+from fxshade.sim.cli.options import (add_config_arguments, check_frequency, check_jobs,
+                                      config_from_args)
 from fxshade.sim.synthesis.designs import DESIGNS, build_design
 from fxshade.model.targets import TARGETS
 from fxshade.sim.synthesis.synth import (WASM_NOTE, default_device, place_and_route_seeds,
@@ -64,19 +66,17 @@ def parse_seeds(text):
 
 def seed_summary(fmax_by_seed):
     """``{"fmax_mhz": {seed: MHz}, "min", "median", "max", "best_seed"}`` of a sweep."""
-    values = sorted(fmax_by_seed.values())
-    middle = len(values) // 2
-    median = values[middle] if len(values) % 2 else (values[middle - 1] + values[middle]) / 2
+    values = list(fmax_by_seed.values())
     best = max(fmax_by_seed, key=lambda seed: (fmax_by_seed[seed], -seed))
     return {"fmax_mhz": {str(seed): fmax for seed, fmax in fmax_by_seed.items()},
-            "min": values[0], "median": median, "max": values[-1], "best_seed": best}
+            "min": min(values), "median": statistics.median(values), "max": max(values),
+            "best_seed": best}
 
 
 def run(args):
     check_frequency(args.freq)
     seeds = parse_seeds(args.seeds) if args.seeds is not None else None
-    if isinstance(args.jobs, bool) or args.jobs < 1:
-        raise ValueError(f"--jobs must be an int >= 1, not {args.jobs}")
+    check_jobs(args.jobs)
     if seeds is not None and args.no_pnr:
         raise ValueError("--seeds needs place and route; drop --no-pnr")
     device = default_device(args.target, args.device, args.package, args.speed)
